@@ -1,0 +1,288 @@
+"""The LIGGGHTS subprocess: command line, timeout, log parsing and failure kinds.
+
+The engine never knows which experiment it runs. Decks talk to it through printed
+markers (``DEMCAL_PHASE``, ``DEMCAL_SETTLED``, ``DEMCAL_UNSTABLE``, ``DEMCAL_DONE``) and the
+thermo table; failures are read from the log, not only from the exit code, because
+LIGGGHTS exits 0 after silently losing particles or under-filling an insertion.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from orchestrator.errors import SimulationError
+from orchestrator.workflow import EngineConfig
+
+log = logging.getLogger(__name__)
+
+LOG_NAME = "log.liggghts"
+STDOUT_NAME = "engine.stdout"
+STDERR_NAME = "engine.stderr"
+INSTALL_HINT = "install it with: apt-get update && apt-get install -y liggghts"
+POLL_S = 0.25
+TAIL_LINES = 30
+
+Progress = Callable[[float, str], None]
+
+_LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+_INSERTED = re.compile(r"inserted (\d+) particle templates")
+_MARKER = re.compile(r"^(DEMCAL_[A-Z_]+)\s*(.*)$")
+
+
+@dataclass
+class LogSummary:
+    """What a LIGGGHTS log says, parsed once."""
+
+    columns: list[str] = field(default_factory=list)
+    thermo: list[list[float]] = field(default_factory=list)
+    loop_time_s: float = 0.0
+    steps: int = 0
+    inserted: int = 0
+    errors: list[str] = field(default_factory=list)
+    markers: list[tuple[str, str]] = field(default_factory=list)
+    underfilled: bool = False
+    phase: str = ""
+
+    def column(self, name: str) -> list[float]:
+        if name not in self.columns:
+            return []
+        k = self.columns.index(name)
+        return [row[k] for row in self.thermo]
+
+    @property
+    def atoms(self) -> int | None:
+        values = self.column("Atoms")
+        return int(values[-1]) if values else None
+
+    @property
+    def sim_time(self) -> float:
+        values = self.column("simtime")
+        return values[-1] if values else 0.0
+
+    def has(self, marker: str) -> bool:
+        return any(m == marker for m, _ in self.markers)
+
+    def marker_text(self, marker: str) -> list[str]:
+        return [text for m, text in self.markers if m == marker]
+
+
+def parse_log(text: str) -> LogSummary:
+    summary = LogSummary()
+    for raw in text.splitlines():
+        line = raw.strip()
+        if not line:
+            continue
+        head = line.split()
+        if head[0] == "Step" and len(head) > 1:
+            summary.columns = head
+            continue
+        if summary.columns and head[0].isdigit() and len(head) == len(summary.columns):
+            try:
+                summary.thermo.append([float(v) for v in head])
+                continue
+            except ValueError:
+                pass
+        if line.startswith("ERROR"):
+            summary.errors.append(line)
+        elif (m := _LOOP.match(line)) is not None:
+            summary.loop_time_s += float(m.group(1))
+            summary.steps += int(m.group(3))
+        elif (m := _MARKER.match(line)) is not None:
+            summary.markers.append((m.group(1), m.group(2)))
+            if m.group(1) == "DEMCAL_PHASE":
+                summary.phase = m.group(2)
+        elif "Less insertions than requested" in line:
+            summary.underfilled = True
+        elif (m := _INSERTED.search(line)) is not None and line.startswith("INFO"):
+            summary.inserted += int(m.group(1))
+    return summary
+
+
+@dataclass(frozen=True)
+class EngineResult:
+    run_dir: Path
+    returncode: int
+    wall_time_s: float
+    summary: LogSummary
+
+    @property
+    def loop_time_s(self) -> float:
+        return self.summary.loop_time_s
+
+    @property
+    def not_settled(self) -> list[str]:
+        return self.summary.marker_text("DEMCAL_NOT_SETTLED")
+
+
+def command(deck: Path, config: EngineConfig) -> list[str]:
+    """The argv of one run; ``-screen`` stays on (captured to a file): the engine's mesh
+    reader writes to the screen unconditionally and crashes with ``-screen none``."""
+    executable = shutil.which(config.executable)
+    if executable is None:
+        raise SimulationError(
+            "missing_engine",
+            f"the LIGGGHTS executable {config.executable!r} is not on PATH; {INSTALL_HINT}",
+        )
+    argv = [executable, "-in", deck.name, "-log", LOG_NAME, "-echo", "none"]
+    if config.mpi_ranks > 1:
+        mpirun = shutil.which(config.mpirun)
+        if mpirun is None:
+            raise SimulationError(
+                "missing_engine",
+                f"engine.mpi_ranks={config.mpi_ranks} needs {config.mpirun!r}, not on PATH",
+            )
+        argv = [mpirun, "-np", str(config.mpi_ranks), *argv]
+    stdbuf = shutil.which("stdbuf")
+    return [stdbuf, "-oL", "-eL", *argv] if stdbuf else argv
+
+
+def run_engine(
+    deck: Path,
+    config: EngineConfig,
+    *,
+    on_progress: Progress | None = None,
+    stop: threading.Event | None = None,
+) -> EngineResult:
+    """Run the deck in its own directory; return the parsed log or raise SimulationError."""
+    deck = Path(deck).resolve()
+    run_dir = deck.parent
+    argv = command(deck, config)
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    log_path = run_dir / LOG_NAME
+    log_path.unlink(missing_ok=True)
+    start = time.monotonic()
+    with (
+        open(run_dir / STDOUT_NAME, "wb") as out,
+        open(run_dir / STDERR_NAME, "wb") as err,
+    ):
+        proc = subprocess.Popen(
+            argv,
+            cwd=run_dir,
+            stdout=out,
+            stderr=err,
+            stdin=subprocess.DEVNULL,
+            env=env,
+            start_new_session=True,
+        )
+        ended_by = _wait(proc, config.timeout_s, log_path, on_progress, stop)
+    wall = time.monotonic() - start
+    summary = parse_log(_read(log_path))
+    result = EngineResult(run_dir, proc.returncode, wall, summary)
+    _classify(result, ended_by, config)
+    return result
+
+
+def _wait(proc, timeout_s, log_path, on_progress, stop) -> str | None:
+    deadline = time.monotonic() + timeout_s
+    reported = (-1.0, "")
+    while True:
+        try:
+            proc.wait(timeout=POLL_S)
+            return None
+        except subprocess.TimeoutExpired:
+            pass
+        if stop is not None and stop.is_set():
+            _kill(proc)
+            return "interrupted"
+        if time.monotonic() > deadline:
+            _kill(proc)
+            return "timeout"
+        if on_progress is not None:
+            summary = parse_log(_read(log_path))
+            now = (summary.sim_time, summary.phase)
+            if now != reported:
+                on_progress(*now)
+                reported = now
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=5)
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(errors="replace")
+    except FileNotFoundError:
+        return ""
+
+
+def _tail(run_dir: Path) -> str:
+    parts = []
+    for name in (LOG_NAME, STDOUT_NAME, STDERR_NAME):
+        lines = _read(run_dir / name).splitlines()[-TAIL_LINES:]
+        if lines:
+            parts.append(f"--- {name}\n" + "\n".join(lines))
+    return "\n".join(parts)
+
+
+def _classify(result: EngineResult, ended_by: str | None, config: EngineConfig) -> None:
+    """Raise SimulationError with a kind and the evidence when the run did not succeed."""
+    s = result.summary
+    run_dir = result.run_dir
+
+    def fail(kind: str, reason: str):
+        raise SimulationError(
+            kind, reason, run_dir=run_dir, returncode=result.returncode, log_tail=_tail(run_dir)
+        )
+
+    if ended_by == "timeout":
+        fail("timeout", f"no result after engine.timeout_s={config.timeout_s:g} s")
+    if ended_by == "interrupted":
+        fail("interrupted", "stopped on request")
+    errors = s.errors or _stream_errors(run_dir)
+    if errors:
+        first = errors[0]
+        if "Lost atoms" in first:
+            fail("lost_atoms", first)
+        fail("engine_error", first)
+    unstable = s.marker_text("DEMCAL_UNSTABLE")
+    if unstable:
+        fail("unstable", f"speed blow-up: {unstable[0]}")
+    for name in s.columns[1:]:
+        if any(not math.isfinite(v) for v in s.column(name)):
+            fail("unstable", f"non-finite {name} in the thermo output")
+    if s.underfilled:
+        fail(
+            "underfilled",
+            f"Less insertions than requested: only {s.inserted} particles were inserted; "
+            "the insertion region is too small for the requested count",
+        )
+    atoms = s.column("Atoms")
+    if atoms and atoms[-1] < max(atoms) and not s.has("DEMCAL_DELETE"):
+        fail("lost_atoms", f"atom count fell from {int(max(atoms))} to {int(atoms[-1])}")
+    if result.returncode != 0:
+        reason = f"exit status {result.returncode}"
+        if result.returncode < 0:
+            reason += f" (signal {signal.Signals(-result.returncode).name})"
+        fail("nonzero_exit", reason)
+    if not s.has("DEMCAL_DONE"):
+        fail("engine_error", "the deck ended before its final dump (no DEMCAL_DONE marker)")
+
+
+def _stream_errors(run_dir: Path) -> list[str]:
+    """ERROR lines (or MPI aborts) that reached only stdout/stderr, not the log."""
+    found = []
+    for name in (STDOUT_NAME, STDERR_NAME):
+        for line in _read(run_dir / name).splitlines():
+            if line.startswith("ERROR") or "ORTE_ERROR_LOG" in line or "MPI_ABORT" in line:
+                found.append(line.strip())
+    return found

@@ -1,0 +1,23 @@
+"""The registry of calibration tests: one module each, listed here explicitly."""
+
+from __future__ import annotations
+
+from orchestrator.errors import ConfigError
+from orchestrator.experiments.base import Experiment
+from orchestrator.experiments.lifting_cylinder import LiftingCylinder
+
+REGISTRY: dict[str, Experiment] = {e.kind: e for e in (LiftingCylinder(),)}
+
+
+def get_experiment(kind: str) -> Experiment:
+    """The experiment registered as ``kind``; unknown kinds list the known ones."""
+    try:
+        return REGISTRY[kind]
+    except KeyError:
+        raise ConfigError(
+            f"kind: unknown experiment {kind!r}; known experiments: {', '.join(REGISTRY)}",
+            field="kind",
+        ) from None
+
+
+__all__ = ["REGISTRY", "Experiment", "get_experiment"]

@@ -1,0 +1,62 @@
+"""The small protocol every calibration test follows."""
+
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict
+
+if TYPE_CHECKING:
+    from orchestrator.deck import Scene
+    from orchestrator.runspec import RunSpec
+
+log = logging.getLogger(__name__)
+
+#: Chapter §1.5.2: at least 10-20 particles across every dimension of the rig.
+MIN_PARTICLES_ACROSS = 10
+
+
+class Geometry(BaseModel):
+    """Base of every experiment's geometry block (strict, frozen, SI units)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Experiment:
+    """One calibration test of the chapter's Table 1.2: a deck template plus its measures.
+
+    ``scene`` derives the template variables and rig files for a run; ``measure`` reads
+    the run's outputs (through ``orchestrator.io``) and applies pure measure functions.
+    """
+
+    kind: ClassVar[str]
+    version: ClassVar[int]
+    template: ClassVar[str]
+    Geometry: ClassVar[type[Geometry]]
+    #: measure name -> unit
+    measures: ClassVar[dict[str, str]]
+
+    def scene(self, spec: RunSpec, dt: float) -> Scene:
+        raise NotImplementedError
+
+    def measure(self, run_dir: Path) -> dict[str, Any]:
+        raise NotImplementedError
+
+
+def particles_across_warning(name: str, size: float, particle_diameter: float) -> str | None:
+    """A warning when a rig dimension holds fewer than 10 particle diameters."""
+    across = size / particle_diameter
+    if across >= MIN_PARTICLES_ACROSS:
+        return None
+    return (
+        f"geometry.{name}: {size:.4g} m is only {across:.1f} particle diameters across; "
+        f"at least {MIN_PARTICLES_ACROSS}-20 are recommended (chapter §1.5.2), "
+        "expect wall effects"
+    )
+
+
+def free_fall_time(height: float, gravity: float = 9.81) -> float:
+    return math.sqrt(2.0 * max(height, 0.0) / gravity)

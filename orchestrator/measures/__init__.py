@@ -1,0 +1,1 @@
+"""Pure measure functions on particle frames; they never touch files or processes."""

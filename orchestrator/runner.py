@@ -1,0 +1,109 @@
+"""One run from spec to measures: render the deck, run the engine, measure, record.
+
+The runner joins the steps of the data flow; it does no physics itself (measures do)
+and launches no process itself (the engine does).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from orchestrator.deck import render
+from orchestrator.engine import Progress, run_engine
+from orchestrator.errors import Error, SimulationError
+from orchestrator.experiments import get_experiment
+from orchestrator.runspec import RunSpec
+
+log = logging.getLogger(__name__)
+
+RESULT_NAME = "result.json"
+SPEC_NAME = "spec.json"
+
+
+@dataclass
+class RunResult:
+    run_id: str
+    experiment: str
+    label: str
+    parameters: dict[str, float]
+    seed: int
+    status: str  # "complete" or "failed"
+    measures: dict[str, Any] = field(default_factory=dict)
+    failure_kind: str | None = None
+    failure_reason: str | None = None
+    wall_time_s: float | None = None
+    loop_time_s: float | None = None
+    warnings: list[str] = field(default_factory=list)
+    run_dir: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def contact_parameters(spec: RunSpec) -> dict[str, float]:
+    """The calibratable values the run used (all of them, not only the free ones)."""
+    from orchestrator.params import PARAMETERS
+
+    values = {}
+    for name, info in PARAMETERS.items():
+        section = spec.contact if info.section == "contact" else spec.material
+        value = getattr(section, name, None)
+        if name == "wall_restitution":
+            value = spec.contact.wall_restitution_value
+        values[name] = value
+    return values
+
+
+def execute(
+    spec: RunSpec,
+    run_dir: Path,
+    *,
+    on_progress: Progress | None = None,
+    stop: threading.Event | None = None,
+) -> RunResult:
+    """Run ``spec`` in ``run_dir``; an engine failure becomes a failed result, not a raise."""
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / SPEC_NAME).write_text(json.dumps(spec.canonical(), indent=2, sort_keys=True))
+    result = RunResult(
+        run_id=spec.run_id,
+        experiment=spec.experiment,
+        label=spec.label,
+        parameters=contact_parameters(spec),
+        seed=spec.seed,
+        status="failed",
+        run_dir=str(run_dir),
+    )
+    rendered = render(spec, run_dir)
+    result.warnings = list(rendered.warnings)
+    for warning in rendered.warnings:
+        log.warning("%s: %s", spec.label, warning)
+    try:
+        engine = run_engine(rendered.deck, spec.engine, on_progress=on_progress, stop=stop)
+    except SimulationError as exc:
+        result.failure_kind, result.failure_reason = exc.kind, exc.reason
+        log.warning("%s failed (%s): %s", spec.label, exc.kind, exc.reason)
+        _write(run_dir, result)
+        return result
+    result.wall_time_s = engine.wall_time_s
+    result.loop_time_s = engine.loop_time_s
+    for phase in engine.not_settled:
+        result.warnings.append(f"not settled within fidelity.settle_max_time_s: {phase}")
+    try:
+        result.measures = get_experiment(spec.experiment).measure(run_dir)
+    except Error as exc:
+        result.failure_kind, result.failure_reason = "measure_error", str(exc)
+        _write(run_dir, result)
+        return result
+    result.status = "complete"
+    _write(run_dir, result)
+    return result
+
+
+def _write(run_dir: Path, result: RunResult) -> None:
+    (run_dir / RESULT_NAME).write_text(json.dumps(result.to_json(), indent=2, default=float))

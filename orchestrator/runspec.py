@@ -1,0 +1,84 @@
+"""A run: one experiment x one parameter set x one seed x one fidelity, with its identity."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydantic import BaseModel
+
+from orchestrator.workflow import Contact, EngineConfig, Fidelity, Material, Workflow
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    experiment: str
+    experiment_version: int
+    template_sha256: str
+    label: str
+    material: Material
+    contact: Contact
+    geometry: BaseModel
+    fidelity: Fidelity
+    seed: int
+    engine: EngineConfig
+    values: dict[str, float] = field(default_factory=dict)
+
+    def canonical(self) -> dict[str, Any]:
+        """Everything that changes the result of the run, as plain JSON data."""
+        return {
+            "experiment": self.experiment,
+            "experiment_version": self.experiment_version,
+            "template_sha256": self.template_sha256,
+            "material": self.material.model_dump(mode="json"),
+            "contact": self.contact.model_dump(mode="json"),
+            "geometry": self.geometry.model_dump(mode="json"),
+            "fidelity": self.fidelity.model_dump(mode="json"),
+            "seed": self.seed,
+            "engine": {"executable": self.engine.executable, "mpi_ranks": self.engine.mpi_ranks},
+        }
+
+    @property
+    def run_id(self) -> str:
+        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def build_specs(
+    workflow: Workflow,
+    values: dict[str, float] | None = None,
+    experiments: list[str] | None = None,
+    seed: int | None = None,
+) -> list[RunSpec]:
+    """One RunSpec per selected experiment at the workflow's values plus ``values``."""
+    from orchestrator.deck import template_sha256
+    from orchestrator.experiments import get_experiment
+
+    values = dict(values or {})
+    resolved = workflow.with_values(values) if values else workflow
+    chosen = (
+        [workflow.experiment(label) for label in experiments]
+        if experiments
+        else workflow.experiments
+    )
+    specs = []
+    for config in chosen:
+        experiment = get_experiment(config.kind)
+        specs.append(
+            RunSpec(
+                experiment=config.kind,
+                experiment_version=experiment.version,
+                template_sha256=template_sha256(experiment.template),
+                label=config.label,
+                material=resolved.material,
+                contact=resolved.contact,
+                geometry=experiment.Geometry.model_validate(config.geometry),
+                fidelity=workflow.fidelity_for(config),
+                seed=config.seed if seed is None else seed,
+                engine=workflow.engine,
+                values=values,
+            )
+        )
+    return specs

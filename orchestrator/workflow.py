@@ -1,0 +1,384 @@
+"""The workflow YAML schema: one strict, validated model behind the YAML and the Python API.
+
+Every error names the field's path, the value given and what is allowed; unknown keys
+are errors that suggest the nearest valid key. Loading never mutates its input.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import types
+import typing
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from orchestrator.errors import ConfigError
+from orchestrator.params import PARAMETERS
+
+#: LIGGGHTS' Hertz model refuses softer particles.
+MIN_YOUNGS_MODULUS = 5.0e6
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class EngineConfig(Strict):
+    executable: str = "liggghts"
+    mpi_ranks: int = Field(1, ge=1)
+    mpirun: str = "mpirun"
+    timeout_s: float = Field(600.0, gt=0)
+
+
+class SizeClass(Strict):
+    radius: float = Field(gt=0, description="m")
+    fraction: float = Field(gt=0, le=1, description="mass fraction")
+
+
+class Material(Strict):
+    """Particle properties; SI units (m, kg/m3, Pa)."""
+
+    radius: float | None = Field(None, gt=0)
+    size_distribution: list[SizeClass] | None = Field(None, min_length=1)
+    density: float = Field(gt=0)
+    youngs_modulus: float = Field(ge=MIN_YOUNGS_MODULUS)
+    poisson_ratio: float = Field(gt=0, lt=0.5)
+
+    @model_validator(mode="after")
+    def _one_size(self) -> Material:
+        if (self.radius is None) == (self.size_distribution is None):
+            raise ValueError(
+                "give exactly one of radius or size_distribution, got "
+                f"radius={self.radius}, size_distribution={self.size_distribution}"
+            )
+        if self.size_distribution is not None:
+            total = sum(c.fraction for c in self.size_distribution)
+            if abs(total - 1.0) > 1e-6:
+                raise ValueError(f"size_distribution fractions must sum to 1, got {total:g}")
+        return self
+
+    @property
+    def size_classes(self) -> list[SizeClass]:
+        if self.size_distribution is not None:
+            return list(self.size_distribution)
+        return [SizeClass(radius=self.radius, fraction=1.0)]
+
+    @property
+    def min_radius(self) -> float:
+        return min(c.radius for c in self.size_classes)
+
+    @property
+    def max_radius(self) -> float:
+        return max(c.radius for c in self.size_classes)
+
+    @property
+    def mean_radius(self) -> float:
+        """Mass-fraction weighted mean radius."""
+        return sum(c.radius * c.fraction for c in self.size_classes)
+
+
+class Contact(Strict):
+    """Contact law and its coefficients, particle-particle and particle-wall."""
+
+    normal_model: Literal["hertz"] = "hertz"
+    rolling_model: Literal["epsd2", "cdt", "epsd", "epsd3"] = "epsd2"
+    sliding_friction: float = Field(0.5, ge=0)
+    rolling_friction: float = Field(0.3, ge=0)
+    restitution: float = Field(0.5, gt=0, le=1)
+    wall_sliding_friction: float = Field(0.5, ge=0)
+    wall_rolling_friction: float = Field(0.3, ge=0)
+    wall_restitution: float | None = Field(None, gt=0, le=1, description="default: restitution")
+    rolling_viscous_damping: float = Field(0.3, ge=0, description="epsd and epsd3 only")
+    rolling_stiffness: float = Field(2.25, gt=0, description="epsd3 prefactor")
+
+    @property
+    def wall_restitution_value(self) -> float:
+        return self.restitution if self.wall_restitution is None else self.wall_restitution
+
+
+class Fidelity(Strict):
+    """How much of the scene is modelled; each knob trades accuracy for time."""
+
+    timestep_fraction: float = Field(0.2, gt=0, description="of the Rayleigh time")
+    max_timestep_fraction: float = Field(0.35, gt=0, description="refused above this")
+    settle_velocity: float = Field(0.005, gt=0, description="m/s, RMS translational")
+    settle_check_interval_s: float = Field(0.05, gt=0)
+    settle_max_time_s: float = Field(5.0, gt=0)
+    thermo_interval_s: float = Field(0.05, gt=0)
+
+
+class Range(Strict):
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Range:
+        if not self.low < self.high:
+            raise ValueError(f"low < high must hold, got low={self.low:g}, high={self.high:g}")
+        return self
+
+
+class Target(Strict):
+    value: float
+    error: float = Field(gt=0, description="measurement error, the half-width of the band")
+
+
+class ExperimentConfig(Strict):
+    kind: str
+    name: str | None = None
+    geometry: dict[str, Any] = Field(default_factory=dict)
+    fidelity: dict[str, Any] = Field(default_factory=dict)
+    targets: dict[str, Target] = Field(default_factory=dict)
+    seed: int = Field(1, ge=0)
+
+    @property
+    def label(self) -> str:
+        return self.name or self.kind
+
+    @model_validator(mode="after")
+    def _known_to_experiment(self) -> ExperimentConfig:
+        from orchestrator.experiments import get_experiment
+
+        experiment = get_experiment(self.kind)
+        _validate_nested(experiment.Geometry, self.geometry, "geometry")
+        _validate_nested(Fidelity, self.fidelity, "fidelity")
+        unknown = sorted(set(self.targets) - set(experiment.measures))
+        if unknown:
+            raise ConfigError(
+                f"targets.{unknown[0]}: {self.kind} does not measure {unknown[0]!r}; "
+                f"its measures: {', '.join(experiment.measures)}",
+                field=f"targets.{unknown[0]}",
+            )
+        return self
+
+
+class Workflow(Strict):
+    schema_version: Literal[1]
+    name: str = Field(min_length=1)
+    engine: EngineConfig = Field(default_factory=EngineConfig)
+    material: Material
+    contact: Contact = Field(default_factory=Contact)
+    fidelity: Fidelity = Field(default_factory=Fidelity)
+    parameters: dict[str, Range] = Field(default_factory=dict)
+    experiments: list[ExperimentConfig] = Field(min_length=1)
+    output: str | None = None
+
+    @model_validator(mode="after")
+    def _parameters_are_fields(self) -> Workflow:
+        for name, bounds in self.parameters.items():
+            if name not in PARAMETERS:
+                raise ConfigError(
+                    f"parameters.{name}: unknown parameter; known: {', '.join(PARAMETERS)}"
+                    + _did_you_mean(name, PARAMETERS),
+                    field=f"parameters.{name}",
+                )
+            for end in ("low", "high"):
+                value = getattr(bounds, end)
+                try:
+                    self.with_values({name: value})
+                except ConfigError as exc:
+                    raise ConfigError(
+                        f"parameters.{name}.{end}: {exc}", field=f"parameters.{name}.{end}"
+                    ) from None
+        labels = [e.label for e in self.experiments]
+        duplicated = sorted({x for x in labels if labels.count(x) > 1})
+        if duplicated:
+            raise ConfigError(
+                f"experiments: names must be unique, {duplicated[0]!r} is used twice; "
+                "give each a distinct name:",
+                field="experiments",
+            )
+        return self
+
+    @property
+    def output_dir(self) -> Path:
+        return Path(self.output or f"runs/{self.name}")
+
+    def experiment(self, label: str) -> ExperimentConfig:
+        for e in self.experiments:
+            if e.label == label:
+                return e
+        raise ConfigError(
+            f"--experiment: no experiment named {label!r}; "
+            f"this workflow has: {', '.join(e.label for e in self.experiments)}",
+            field="experiments",
+        )
+
+    def fidelity_for(self, experiment: ExperimentConfig) -> Fidelity:
+        return Fidelity(**{**self.fidelity.model_dump(), **experiment.fidelity})
+
+    def with_values(self, values: dict[str, float]) -> Workflow:
+        """A copy with parameter values applied (``{"rolling_friction": 0.2}``)."""
+        data = self.model_dump(exclude_none=True)
+        for name, value in values.items():
+            info = PARAMETERS.get(name)
+            if info is None:
+                raise ConfigError(
+                    f"unknown parameter {name!r}; known: {', '.join(PARAMETERS)}", field=name
+                )
+            data[info.section][name] = value
+        section_models = {"material": Material, "contact": Contact}
+        for section, model in section_models.items():
+            _validate_nested(model, data[section], section)
+        return self.model_copy(
+            update={
+                "material": Material(**data["material"]),
+                "contact": Contact(**data["contact"]),
+            }
+        )
+
+
+# --- loading -------------------------------------------------------------------------
+
+
+def load_workflow(source: str | Path | dict, overrides: list[str] | None = None) -> Workflow:
+    """Validate a workflow from a YAML path or a mapping; ``overrides`` are ``key=value``."""
+    if isinstance(source, dict):
+        data = copy.deepcopy(source)
+        where = "<dict>"
+    else:
+        path = Path(source)
+        where = str(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ConfigError(f"cannot read workflow {path}: {exc.strerror}") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: a workflow is a mapping, got {type(data).__name__}")
+    for item in overrides or []:
+        apply_override(data, item)
+    try:
+        return Workflow.model_validate(data)
+    except ValidationError as exc:
+        raise config_error(exc, Workflow, source=where) from None
+
+
+def apply_override(data: dict, item: str) -> None:
+    """Apply ``path=value`` (``contact.rolling_friction=0.2`` or ``rolling_friction=0.2``)."""
+    key, sep, raw = item.partition("=")
+    if not sep or not key:
+        raise ConfigError(f"--set: expected key=value, got {item!r}", field="--set")
+    value = yaml.safe_load(raw)
+    if "." not in key:
+        if key not in PARAMETERS:
+            raise ConfigError(
+                f"--set {key}: not a parameter name; use a dotted path "
+                f"(contact.{key}) or one of: {', '.join(PARAMETERS)}"
+                + _did_you_mean(key, PARAMETERS),
+                field=key,
+            )
+        key = PARAMETERS[key].path
+    node: Any = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        if isinstance(node, list):
+            try:
+                node = node[int(part)]
+            except (ValueError, IndexError):
+                raise ConfigError(f"--set {key}: no list item {part!r}", field=key) from None
+        else:
+            node = node.setdefault(part, {})
+    if isinstance(node, list):
+        raise ConfigError(f"--set {key}: cannot set a list item", field=key)
+    node[parts[-1]] = value
+
+
+def _validate_nested(model: type[BaseModel], data: dict, prefix: str) -> BaseModel:
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise config_error(exc, model, prefix=prefix) from None
+
+
+def config_error(
+    exc: ValidationError, model: type[BaseModel], *, prefix: str = "", source: str = ""
+) -> ConfigError:
+    """Turn a pydantic error into one ConfigError whose lines name field, value and rule."""
+    lines = []
+    first_field = None
+    for err in exc.errors():
+        loc = tuple(err["loc"])
+        field = _dotted(prefix, loc)
+        first_field = first_field or field
+        ctx_error = err.get("ctx", {}).get("error")
+        if isinstance(ctx_error, ConfigError):
+            inner = str(ctx_error)
+            inner_field = _dotted(prefix, loc) if loc else prefix
+            lines.append(f"{inner_field + '.' if inner_field else ''}{inner}")
+            if ctx_error.field:
+                first_field = _join(inner_field, ctx_error.field)
+            continue
+        kind = err["type"]
+        if kind == "extra_forbidden":
+            allowed = _allowed_keys(model, loc[:-1])
+            hint = _did_you_mean(str(loc[-1]), allowed)
+            lines.append(f"{field}: unknown key{hint}; allowed keys here: {', '.join(allowed)}")
+        elif kind == "missing":
+            lines.append(f"{field}: required field is missing")
+        else:
+            message = err["msg"].removeprefix("Value error, ")
+            shown = _short(err.get("input"))
+            lines.append(f"{field or '(top level)'}: {message}, got {shown}")
+    head = f"{source}: " if source else ""
+    if len(lines) == 1:
+        return ConfigError(head + lines[0], field=first_field)
+    return ConfigError(head + "invalid workflow:\n  " + "\n  ".join(lines), field=first_field)
+
+
+def _join(a: str, b: str) -> str:
+    return f"{a}.{b}" if a else b
+
+
+def _dotted(prefix: str, loc: tuple) -> str:
+    parts = [prefix] if prefix else []
+    for item in loc:
+        if isinstance(item, int):
+            parts[-1 if parts else 0 :] = [f"{parts[-1] if parts else ''}[{item}]"]
+        else:
+            parts.append(str(item))
+    return ".".join(parts)
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _did_you_mean(name: str, choices) -> str:
+    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
+    """The field names of the model found at ``loc`` inside ``model``."""
+    current: Any = model
+    for item in loc:
+        current = _unwrap(current)
+        if isinstance(current, type) and issubclass(current, BaseModel):
+            field = current.model_fields.get(str(item))
+            if field is None:
+                return []
+            current = field.annotation
+        else:
+            args = typing.get_args(current)
+            current = args[-1] if args else None
+    current = _unwrap(current)
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    return []
+
+
+def _unwrap(annotation: Any) -> Any:
+    """``X | None`` -> X."""
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return args[0] if len(args) == 1 else annotation
+    return annotation
