@@ -136,8 +136,8 @@ class RenderedDeck:
     warnings: list[str]
 
 
-def render(spec: RunSpec, run_dir: Path) -> RenderedDeck:
-    """Write the deck and its geometry files for ``spec`` into ``run_dir``."""
+def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
+    """The deck text of ``spec`` with the experiment's scene and the time step."""
     from orchestrator.experiments import get_experiment
 
     experiment = get_experiment(spec.experiment)
@@ -160,7 +160,18 @@ def render(spec: RunSpec, run_dir: Path) -> RenderedDeck:
         "run_label": spec.label,
         **scene.variables,
     }
-    text = environment().get_template(experiment.template).render(**variables)
+    try:
+        text = environment().get_template(experiment.template).render(**variables)
+    except jinja2.UndefinedError as exc:
+        raise ConfigError(
+            f"template {experiment.template}: {exc.message}; the experiment must provide it"
+        ) from None
+    return text, scene, dt
+
+
+def render(spec: RunSpec, run_dir: Path) -> RenderedDeck:
+    """Write the deck and its geometry files for ``spec`` into ``run_dir``."""
+    text, scene, dt = render_text(spec)
     run_dir.mkdir(parents=True, exist_ok=True)
     for name, content in scene.files.items():
         (run_dir / name).write_text(content)

@@ -8,6 +8,7 @@ LIGGGHTS exits 0 after silently losing particles or under-filling an insertion.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
@@ -211,10 +212,8 @@ def _kill(proc: subprocess.Popen) -> None:
         os.killpg(proc.pid, signal.SIGTERM)
         proc.wait(timeout=5)
     except (ProcessLookupError, subprocess.TimeoutExpired):
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
         proc.wait()
 
 

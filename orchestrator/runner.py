@@ -44,6 +44,17 @@ class RunResult:
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
 
+    def summary(self) -> dict[str, Any]:
+        """The fields a user reads: what ran, at which values, and what it measured."""
+        keys = ("experiment", "label", "parameters", "seed", "status", "measures")
+        out = {k: getattr(self, k) for k in keys}
+        out |= {"wall_time_s": self.wall_time_s, "run_id": self.run_id}
+        if self.status != "complete":
+            out |= {"failure_kind": self.failure_kind, "failure_reason": self.failure_reason}
+        if self.warnings:
+            out["warnings"] = self.warnings
+        return out
+
 
 def contact_parameters(spec: RunSpec) -> dict[str, float]:
     """The calibratable values the run used (all of them, not only the free ones)."""
@@ -95,7 +106,7 @@ def execute(
     for phase in engine.not_settled:
         result.warnings.append(f"not settled within fidelity.settle_max_time_s: {phase}")
     try:
-        result.measures = get_experiment(spec.experiment).measure(run_dir)
+        result.measures = get_experiment(spec.experiment).measure(run_dir, spec)
     except Error as exc:
         result.failure_kind, result.failure_reason = "measure_error", str(exc)
         _write(run_dir, result)

@@ -28,8 +28,10 @@ class Geometry(BaseModel):
 class Experiment:
     """One calibration test of the chapter's Table 1.2: a deck template plus its measures.
 
-    ``scene`` derives the template variables and rig files for a run; ``measure`` reads
-    the run's outputs (through ``orchestrator.io``) and applies pure measure functions.
+    ``scene`` derives the template variables and rig files for a run (pure). ``read``
+    loads the run's outputs through ``orchestrator.io`` (the only step that touches
+    files) and ``evaluate`` turns them into measures with pure functions, so that tests
+    can feed ``evaluate`` synthetic outputs of known answer.
     """
 
     kind: ClassVar[str]
@@ -42,8 +44,14 @@ class Experiment:
     def scene(self, spec: RunSpec, dt: float) -> Scene:
         raise NotImplementedError
 
-    def measure(self, run_dir: Path) -> dict[str, Any]:
+    def read(self, run_dir: Path) -> Any:
         raise NotImplementedError
+
+    def evaluate(self, outputs: Any, spec: RunSpec) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def measure(self, run_dir: Path, spec: RunSpec) -> dict[str, Any]:
+        return self.evaluate(self.read(run_dir), spec)
 
 
 def particles_across_warning(name: str, size: float, particle_diameter: float) -> str | None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from pydantic import Field
 
@@ -22,7 +22,7 @@ from orchestrator.experiments.base import (
     free_fall_time,
     particles_across_warning,
 )
-from orchestrator.io import read_dump
+from orchestrator.io import ParticleFrame, read_dump
 from orchestrator.measures.aor import angle_of_repose
 from orchestrator.rigs import open_cylinder, stl_text
 
@@ -53,7 +53,7 @@ class LiftingCylinder(Experiment):
     version = 1
     template = "lifting_cylinder.in.j2"
     Geometry = LiftingCylinderGeometry
-    measures = {
+    measures: ClassVar[dict[str, str]] = {
         "aor_deg": "deg",
         "aor_std_deg": "deg",
         "heap_height_m": "m",
@@ -113,10 +113,12 @@ class LiftingCylinder(Experiment):
         files = {MESH_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder")}
         return Scene(variables=variables, files=files, warnings=warnings)
 
-    def measure(self, run_dir: Path) -> dict[str, Any]:
-        frame = read_dump(Path(run_dir) / FINAL_DUMP)
-        result = angle_of_repose(frame)
-        return {**result.as_measures(), "particles": len(frame)}
+    def read(self, run_dir: Path) -> ParticleFrame:
+        return read_dump(Path(run_dir) / FINAL_DUMP)
+
+    def evaluate(self, outputs: ParticleFrame, spec) -> dict[str, Any]:
+        result = angle_of_repose(outputs)
+        return {**result.as_measures(), "particles": len(outputs)}
 
 
 def raise_small_rig(diameter: float, r_max: float) -> None:

@@ -1,0 +1,52 @@
+"""The Python API behind the CLI commands: check, render and run a workflow."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from orchestrator.deck import render, render_text
+from orchestrator.runner import RunResult, execute
+from orchestrator.runspec import build_specs
+from orchestrator.workflow import Workflow, load_workflow
+
+#: make(label) -> (update(sim_time, phase), close())
+ProgressFactory = Callable[[str], tuple[Callable[[float, str], None], Callable[[], None]]]
+
+
+def check_workflow(source, overrides: list[str] | None = None) -> tuple[Workflow, list[str]]:
+    """Validate the workflow and render every deck in memory; return the warnings."""
+    workflow = load_workflow(source, overrides)
+    warnings = []
+    for spec in build_specs(workflow):
+        _, scene, _ = render_text(spec)
+        warnings += [f"{spec.label}: {w}" for w in scene.warnings]
+    return workflow, warnings
+
+
+def render_decks(source, overrides, experiments, out: Path) -> list[Path]:
+    workflow = load_workflow(source, overrides)
+    return [
+        render(spec, Path(out) / spec.label).deck
+        for spec in build_specs(workflow, experiments=experiments or None)
+    ]
+
+
+def run_once(
+    source,
+    overrides: list[str] | None = None,
+    experiments: list[str] | None = None,
+    out: Path | None = None,
+    progress: ProgressFactory | None = None,
+) -> list[RunResult]:
+    """Run each selected experiment once; failures come back as failed results."""
+    workflow = load_workflow(source, overrides)
+    base = Path(out) if out is not None else workflow.output_dir
+    results = []
+    for spec in build_specs(workflow, experiments=experiments or None):
+        update, close = progress(spec.label) if progress else (None, lambda: None)
+        try:
+            results.append(execute(spec, base / "runs" / spec.run_id, on_progress=update))
+        finally:
+            close()
+    return results

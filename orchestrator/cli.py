@@ -1,0 +1,158 @@
+"""The ``demcal`` command line: it parses arguments and calls the API, nothing more.
+
+Data goes to stdout, messages and progress to stderr. Errors print ``error: <message>``
+and exit non-zero; ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from pathlib import Path
+
+import click
+
+from orchestrator.errors import Error
+
+log = logging.getLogger("orchestrator")
+
+
+class _State:
+    debug = False
+
+
+@click.group()
+@click.option("--debug", is_flag=True, help="Show tracebacks and debug logging.")
+@click.version_option(package_name="demcal")
+def cli(debug: bool) -> None:
+    """Calibrate DEM parameters with LIGGGHTS bench tests."""
+    _State.debug = debug
+    logging.basicConfig(
+        level=logging.DEBUG if debug else logging.WARNING,
+        format="%(levelname)s: %(message)s",
+        stream=sys.stderr,
+    )
+
+
+workflow_arg = click.argument("workflow", type=click.Path(dir_okay=False, path_type=Path))
+set_opt = click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override a value: rolling_friction=0.2 or contact.rolling_friction=0.2.",
+)
+format_opt = click.option(
+    "--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True
+)
+
+
+@cli.command()
+@workflow_arg
+@set_opt
+def check(workflow: Path, overrides: tuple[str, ...]) -> None:
+    """Validate WORKFLOW and the decks it implies, without running anything."""
+    from orchestrator.api import check_workflow
+
+    wf, warnings = check_workflow(workflow, list(overrides))
+    for warning in warnings:
+        click.echo(f"warning: {warning}", err=True)
+    click.echo(f"ok: {wf.name}: {len(wf.experiments)} experiment(s)")
+
+
+@cli.command()
+@workflow_arg
+@set_opt
+@click.option("--experiment", "experiments", multiple=True, help="Only this experiment.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True)
+def render(workflow: Path, overrides, experiments, out: Path) -> None:
+    """Write the decks of WORKFLOW into OUT/<experiment>/ without running them."""
+    from orchestrator.api import render_decks
+
+    for deck in render_decks(workflow, list(overrides), list(experiments), out):
+        click.echo(str(deck))
+
+
+@cli.command()
+@workflow_arg
+@set_opt
+@click.option("--experiment", "experiments", multiple=True, help="Only this experiment.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@format_opt
+def run(workflow: Path, overrides, experiments, out: Path | None, fmt: str) -> None:
+    """Run each experiment of WORKFLOW once at the given values and print its measures."""
+    from orchestrator.api import run_once
+
+    results = run_once(
+        workflow, list(overrides), list(experiments), out, progress=_progress_factory()
+    )
+    if fmt == "json":
+        click.echo(json.dumps([r.summary() for r in results], indent=2))
+    else:
+        click.echo(_table(results))
+    if any(r.status != "complete" for r in results):
+        raise SystemExit(1)
+
+
+def _progress_factory():
+    """A tqdm bar on stderr per run, showing simulated time and the deck's phase."""
+    from tqdm import tqdm
+
+    def make(label: str):
+        bar = tqdm(
+            desc=label,
+            unit="sim s",
+            file=sys.stderr,
+            leave=False,
+            bar_format=("{desc}: {n:.2f} sim s [{elapsed}] {postfix}"),
+        )
+
+        def update(sim_time: float, phase: str) -> None:
+            bar.n = sim_time
+            bar.set_postfix_str(phase or "start", refresh=True)
+
+        return update, bar.close
+
+    return make
+
+
+def _table(results) -> str:
+    rows = []
+    for r in results:
+        if r.status == "complete":
+            shown = ", ".join(f"{k}={_fmt(v)}" for k, v in r.measures.items())
+            rows.append(f"{r.label}: {shown}  ({r.wall_time_s:.1f} s)")
+        else:
+            rows.append(f"{r.label}: FAILED {r.failure_kind}: {r.failure_reason}")
+    return "\n".join(rows)
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status so tests can call it in-process."""
+    try:
+        cli.main(args=argv, prog_name="demcal", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("error: aborted", err=True)
+        return 130
+    except click.ClickException as exc:
+        exc.show()
+        return exc.exit_code
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    except Error as exc:
+        if _State.debug:
+            raise
+        click.echo(f"error: {exc}", err=True)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
