@@ -1,4 +1,5 @@
-# Reduced lifting-cylinder deck for CI and quick checks: 500 particles, ~10 s.
+# Reduced lifting-cylinder deck for CI and quick checks: 500 particles, ~7 s on one core.
+# A low, wide fill (fill_aspect 0.6) keeps the cylinder ~10 particles across.
 schema_version: 1
 name: lifting-cylinder-smoke
 engine: {executable: liggghts, timeout_s: 300}
@@ -19,6 +20,6 @@ parameters:
   rolling_friction: {low: 0.0, high: 0.5}
 experiments:
   - kind: lifting_cylinder
-    geometry: {particles: 500, lift_speed: 0.025}
+    geometry: {particles: 500, fill_aspect: 0.6, lift_speed: 0.025}
     targets: {aor_deg: {value: 30.0, error: 1.0}}
 output: runs/lifting-cylinder-smoke
