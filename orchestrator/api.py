@@ -50,3 +50,14 @@ def run_once(
         finally:
             close()
     return results
+
+
+def view_run(run_dir: Path, out: Path | None = None) -> Path:
+    """Side and top view of a run's final frame, as PNG (default RUN_DIR/final.png)."""
+    from orchestrator.deck import FINAL_DUMP
+    from orchestrator.io import read_dump
+    from orchestrator.report.views import plot_side_view
+
+    run_dir = Path(run_dir)
+    frame = read_dump(run_dir / FINAL_DUMP)
+    return plot_side_view(frame, out or run_dir / "final.png", title=run_dir.name[:12])

@@ -95,6 +95,21 @@ def run(workflow: Path, overrides, experiments, out: Path | None, fmt: str) -> N
         raise SystemExit(1)
 
 
+@cli.command()
+@click.argument("run_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="PNG to write (default RUN_DIR/final.png).",
+)
+def view(run_dir: Path, out: Path | None) -> None:
+    """Draw the final frame of a run (side and top view) to look at the scene."""
+    from orchestrator.api import view_run
+
+    click.echo(str(view_run(run_dir, out)))
+
+
 def _progress_factory():
     """A tqdm bar on stderr per run, showing simulated time and the deck's phase."""
     from tqdm import tqdm
