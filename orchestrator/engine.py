@@ -16,10 +16,12 @@ import re
 import shutil
 import signal
 import subprocess
+import tempfile
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 
 from orchestrator.errors import SimulationError
@@ -39,6 +41,7 @@ Progress = Callable[[float, str], None]
 _LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 _INSERTED = re.compile(r"inserted (\d+) particle templates")
 _MARKER = re.compile(r"^(DEMCAL_[A-Z_]+)\s*(.*)$")
+_BANNER = re.compile(r"^LIGGGHTS \(Version ([^,)]+)")
 
 
 @dataclass
@@ -285,3 +288,42 @@ def _stream_errors(run_dir: Path) -> list[str]:
             if line.startswith("ERROR") or "ORTE_ERROR_LOG" in line or "MPI_ABORT" in line:
                 found.append(line.strip())
     return found
+
+
+def engine_version(executable: str = "liggghts") -> str:
+    """The engine's version (``LIGGGHTS-PUBLIC 3.8.0``), part of every run id.
+
+    Read from the banner the engine prints first (``LIGGGHTS (Version ...``), falling
+    back to the Debian package version; ``unknown`` when the engine is not installed.
+    Asked once per process and executable.
+    """
+    path = shutil.which(executable)
+    return _version_of(path) if path else "unknown"
+
+
+@cache
+def _version_of(path: str) -> str:
+    try:
+        with tempfile.TemporaryDirectory(prefix="demcal-version-") as scratch:
+            probe = subprocess.run(
+                [path, "-in", os.devnull, "-log", "none", "-echo", "none"],
+                capture_output=True,
+                text=True,
+                timeout=60,
+                stdin=subprocess.DEVNULL,
+                cwd=scratch,
+            )
+        for line in probe.stdout.splitlines():
+            if (m := _BANNER.match(line.strip())) is not None:
+                return m.group(1).strip()
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        log.warning("cannot ask %s for its version: %s", path, exc)
+    dpkg = shutil.which("dpkg-query")
+    if dpkg:
+        probe = subprocess.run(
+            [dpkg, "-W", "-f", "${Version}", "liggghts"], capture_output=True, text=True
+        )
+        if probe.returncode == 0 and probe.stdout.strip():
+            return f"liggghts {probe.stdout.strip()}"
+    log.warning("the version of %s is unknown; run ids will say 'unknown'", path)
+    return "unknown"

@@ -25,6 +25,8 @@ class RunSpec:
     seed: int
     engine: EngineConfig
     values: dict[str, float] = field(default_factory=dict)
+    #: ``orchestrator.engine.engine_version``; build_specs fills it in.
+    engine_version: str = "unknown"
 
     def canonical(self) -> dict[str, Any]:
         """Everything that changes the result of the run, as plain JSON data."""
@@ -37,13 +39,22 @@ class RunSpec:
             "geometry": self.geometry.model_dump(mode="json"),
             "fidelity": self.fidelity.model_dump(mode="json"),
             "seed": self.seed,
-            "engine": {"executable": self.engine.executable, "mpi_ranks": self.engine.mpi_ranks},
+            "engine": {
+                "executable": self.engine.executable,
+                "mpi_ranks": self.engine.mpi_ranks,
+                "version": self.engine_version,
+            },
         }
 
     @property
     def run_id(self) -> str:
-        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()
+        return content_id(self.canonical())
+
+
+def content_id(data: dict[str, Any]) -> str:
+    """sha256 of the canonical JSON of ``data``: key order never matters, any value does."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def build_specs(
@@ -54,6 +65,7 @@ def build_specs(
 ) -> list[RunSpec]:
     """One RunSpec per selected experiment at the workflow's values plus ``values``."""
     from orchestrator.deck import template_sha256
+    from orchestrator.engine import engine_version
     from orchestrator.experiments import get_experiment
 
     values = dict(values or {})
@@ -79,6 +91,7 @@ def build_specs(
                 seed=config.seed if seed is None else seed,
                 engine=workflow.engine,
                 values=values,
+                engine_version=engine_version(workflow.engine.executable),
             )
         )
     return specs
