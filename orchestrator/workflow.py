@@ -14,7 +14,14 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from orchestrator.errors import ConfigError
 from orchestrator.params import PARAMETERS
@@ -156,6 +163,129 @@ class ExperimentConfig(Strict):
         return self
 
 
+# --- sweeps: design, executor, output ---------------------------------------------------
+
+#: The fields each design kind takes (besides ``kind``).
+DESIGN_FIELDS = {
+    "full_factorial": ("levels", "repeats"),
+    "lhs": ("n", "seed", "parameters", "repeats"),
+    "sobol": ("n", "seed", "parameters", "repeats"),
+}
+
+
+class DesignConfig(Strict):
+    """The parameter sets of a sweep, on the Workflow: every set runs on every experiment.
+
+    ``full_factorial``: ``levels`` maps a parameter to a number of evenly spaced levels
+    across its range in ``parameters``, or to an explicit list of values. ``lhs`` and
+    ``sobol``: ``n`` points over the ranges of ``parameters`` (all of them, or the names
+    listed), drawn with ``seed``. ``repeats: N`` runs each set with N engine seeds.
+    """
+
+    kind: Literal["full_factorial", "lhs", "sobol"]
+    levels: dict[str, Any] | None = None
+    n: int | None = Field(None, ge=1)
+    seed: int = Field(0, ge=0)
+    parameters: list[str] | None = Field(None, min_length=1)
+    repeats: int = Field(1, ge=1)
+
+    @model_validator(mode="after")
+    def _fields_of_kind(self) -> DesignConfig:
+        allowed = DESIGN_FIELDS[self.kind]
+        for name in sorted(self.model_fields_set - {"kind"}):
+            if name not in allowed:
+                raise ConfigError(
+                    f"{name}: not used by a {self.kind} design; it takes: {', '.join(allowed)}",
+                    field=name,
+                )
+        if self.kind == "full_factorial":
+            if not self.levels:
+                raise ConfigError(
+                    "levels: a full_factorial design needs levels, e.g. "
+                    "{sliding_friction: 4, rolling_friction: [0.1, 0.3]}",
+                    field="levels",
+                )
+            for name, spec in self.levels.items():
+                _check_levels(name, spec)
+        elif self.n is None:
+            raise ConfigError(f"n: a {self.kind} design needs n, the number of points", field="n")
+        return self
+
+
+def _check_levels(name: str, spec: Any) -> None:
+    if isinstance(spec, bool) or not isinstance(spec, int | list):
+        raise ConfigError(
+            f"levels.{name}: give a number of levels (an integer >= 1) or a list of values, "
+            f"got {_short(spec)}",
+            field=f"levels.{name}",
+        )
+    if isinstance(spec, int) and spec < 1:
+        raise ConfigError(f"levels.{name}: at least 1 level, got {spec}", field=f"levels.{name}")
+    if isinstance(spec, list):
+        if not spec:
+            raise ConfigError(f"levels.{name}: the list of values is empty", field=f"levels.{name}")
+        bad = [v for v in spec if isinstance(v, bool) or not isinstance(v, int | float)]
+        if bad:
+            raise ConfigError(
+                f"levels.{name}: values must be numbers, got {_short(bad[0])}",
+                field=f"levels.{name}",
+            )
+        if len(set(spec)) != len(spec):
+            raise ConfigError(
+                f"levels.{name}: values must be distinct, got {_short(spec)}",
+                field=f"levels.{name}",
+            )
+
+
+class ExecutorConfig(Strict):
+    """Where the runs of a sweep execute.
+
+    ``local``: a pool of ``workers`` threads (or processes, ``pool: process``) driving
+    single-rank LIGGGHTS subprocesses; default workers = number of cores. ``dask``: an
+    existing scheduler at ``scheduler``, or a new ``cluster`` (``local`` for a
+    LocalCluster, or a dask-jobqueue kind such as ``slurm``) built with
+    ``cluster_kwargs``; ``workers`` is how many runs are in flight (default: the
+    cluster's worker threads), and for a jobqueue cluster how many workers it scales to.
+    """
+
+    kind: Literal["local", "dask"] = "local"
+    workers: int | None = Field(None, ge=1)
+    pool: Literal["thread", "process"] | None = None
+    scheduler: str | None = Field(None, min_length=1)
+    cluster: Literal["local", "slurm", "pbs", "sge", "lsf", "htcondor", "moab", "oar"] | None = None
+    cluster_kwargs: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ExecutorConfig:
+        if self.kind == "local":
+            for name in ("scheduler", "cluster", "cluster_kwargs"):
+                if name in self.model_fields_set:
+                    raise ConfigError(
+                        f"{name}: only a dask executor takes it, got kind=local; "
+                        "set kind: dask or remove it",
+                        field=name,
+                    )
+        else:
+            if self.pool is not None:
+                raise ConfigError(
+                    "pool: only a local executor takes it, got kind=dask", field="pool"
+                )
+            if self.scheduler is not None and (self.cluster or self.cluster_kwargs):
+                raise ConfigError(
+                    f"scheduler: give either a scheduler address or a cluster, not both, "
+                    f"got scheduler={self.scheduler!r}, cluster={self.cluster!r}",
+                    field="scheduler",
+                )
+        return self
+
+
+class OutputConfig(Strict):
+    """Where a workflow's runs go; ``keep_dumps: final`` keeps only each run's final frame."""
+
+    dir: str | None = None
+    keep_dumps: Literal["final", "all"] = "final"
+
+
 class Workflow(Strict):
     schema_version: Literal[1]
     name: str = Field(min_length=1)
@@ -165,7 +295,15 @@ class Workflow(Strict):
     fidelity: Fidelity = Field(default_factory=Fidelity)
     parameters: dict[str, Range] = Field(default_factory=dict)
     experiments: list[ExperimentConfig] = Field(min_length=1)
-    output: str | None = None
+    #: A path (the plain string form) or ``{dir: ..., keep_dumps: final|all}``.
+    output: OutputConfig = Field(default_factory=OutputConfig)
+    design: DesignConfig | None = None
+    executor: ExecutorConfig = Field(default_factory=ExecutorConfig)
+
+    @field_validator("output", mode="before")
+    @classmethod
+    def _output_path(cls, value: Any) -> Any:
+        return {"dir": value} if isinstance(value, str) else value
 
     @model_validator(mode="after")
     def _parameters_are_fields(self) -> Workflow:
@@ -192,11 +330,59 @@ class Workflow(Strict):
                 "give each a distinct name:",
                 field="experiments",
             )
+        if self.design is not None:
+            self._check_design(self.design)
         return self
+
+    def _check_design(self, design: DesignConfig) -> None:
+        """Design parameters are known, sampled ones have ranges, listed values are valid."""
+        if design.kind == "full_factorial":
+            names = list(design.levels or {})
+            where = "design.levels"
+        else:
+            names = list(design.parameters or self.parameters)
+            where = "design.parameters"
+            if not names:
+                raise ConfigError(
+                    f"design: a {design.kind} design samples the ranges in parameters, "
+                    "and this workflow declares none",
+                    field="design",
+                )
+        for name in names:
+            field = f"{where}.{name}" if where == "design.levels" else where
+            if name not in PARAMETERS:
+                raise ConfigError(
+                    f"{field}: unknown parameter {name!r}; known: {', '.join(PARAMETERS)}"
+                    + _did_you_mean(name, PARAMETERS),
+                    field=field,
+                )
+            spec = (design.levels or {}).get(name)
+            bounds = self.parameters.get(name)
+            if bounds is None and not isinstance(spec, list):
+                raise ConfigError(
+                    f"{field}: {name} has no range; add parameters.{name}: {{low: ..., "
+                    f"high: ...}} or list its values",
+                    field=field,
+                )
+            for value in spec if isinstance(spec, list) else []:
+                if bounds is not None and not bounds.low <= value <= bounds.high:
+                    raise ConfigError(
+                        f"{field}: {value:g} lies outside parameters.{name} "
+                        f"[{bounds.low:g}, {bounds.high:g}]",
+                        field=field,
+                    )
+                try:
+                    self.with_values({name: value})
+                except ConfigError as exc:
+                    raise ConfigError(f"{field}: {exc}", field=field) from None
 
     @property
     def output_dir(self) -> Path:
-        return Path(self.output or f"runs/{self.name}")
+        return Path(self.output.dir or f"runs/{self.name}")
+
+    @property
+    def keep_dumps(self) -> str:
+        return self.output.keep_dumps
 
     def experiment(self, label: str) -> ExperimentConfig:
         for e in self.experiments:
