@@ -509,10 +509,12 @@ def config_error(
             lines.append(f"{field}: unknown key{hint}; allowed keys here: {', '.join(allowed)}")
         elif kind == "missing":
             lines.append(f"{field}: required field is missing")
-        else:
+        elif kind == "value_error":
             message = err["msg"].removeprefix("Value error, ")
+            lines.append(f"{field or '(top level)'}: {message}")
+        else:
             shown = _short(err.get("input"))
-            lines.append(f"{field or '(top level)'}: {message}, got {shown}")
+            lines.append(f"{field or '(top level)'}: {err['msg']}, got {shown}")
     head = f"{source}: " if source else ""
     if len(lines) == 1:
         return ConfigError(head + lines[0], field=first_field)
