@@ -48,7 +48,7 @@ class RunResult:
         """The fields a user reads: what ran, at which values, and what it measured."""
         keys = ("experiment", "label", "parameters", "seed", "status", "measures")
         out = {k: getattr(self, k) for k in keys}
-        out |= {"wall_time_s": self.wall_time_s, "run_id": self.run_id}
+        out |= {"wall_time_s": self.wall_time_s, "run_id": self.run_id, "run_dir": self.run_dir}
         if self.status != "complete":
             out |= {"failure_kind": self.failure_kind, "failure_reason": self.failure_reason}
         if self.warnings:

@@ -1,0 +1,74 @@
+"""The lifting-cylinder test on the real engine, reduced to 500 particles."""
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.cli import main
+from orchestrator.io import read_dump
+from tests.conftest import REPO
+
+pytestmark = pytest.mark.engine
+
+SMOKE = REPO / "workflows" / "lifting_cylinder_smoke.yaml"
+
+
+def run_cli(out: Path, *overrides: str) -> dict:
+    argv = ["run", str(SMOKE), "--format", "json", "--out", str(out)]
+    for item in overrides:
+        argv += ["--set", item]
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        status = main(argv)
+    assert status == 0, buffer.getvalue()
+    (entry,) = json.loads(buffer.getvalue())
+    return entry
+
+
+@pytest.fixture(scope="module")
+def heaps(tmp_path_factory) -> dict[float, dict]:
+    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
+    return {
+        rolling: run_cli(
+            tmp_path_factory.mktemp(f"rf{rolling}"),
+            f"rolling_friction={rolling}",
+            "sliding_friction=0.5",
+        )
+        for rolling in (0.1, 0.4)
+    }
+
+
+def test_both_runs_complete_with_a_heap_in_the_plausible_range(heaps):
+    for entry in heaps.values():
+        assert entry["status"] == "complete"
+        assert entry["measures"]["heap_formed"] is True
+        assert 15.0 < entry["measures"]["aor_deg"] < 50.0
+
+
+def test_rolling_friction_raises_the_angle_by_at_least_4_degrees(heaps):
+    low, high = heaps[0.1]["measures"]["aor_deg"], heaps[0.4]["measures"]["aor_deg"]
+    assert high - low >= 4.0, f"rolling 0.1: {low:.1f} deg, rolling 0.4: {high:.1f} deg"
+
+
+def test_every_inserted_particle_is_in_the_final_frame_at_rest_on_the_floor(heaps):
+    for entry in heaps.values():
+        run_dir = Path(entry["run_dir"])
+        frame = read_dump(run_dir / "final.dump")
+        assert "inserted 500 particle templates" in (run_dir / "log.liggghts").read_text()
+        assert len(frame) == len(set(frame.ids.tolist())) == entry["measures"]["particles"] == 500
+        assert np.linalg.norm(frame.velocities, axis=1).max() < 0.05
+        assert (frame.positions[:, 2] - frame.radii).min() > -1e-4
+
+
+def test_the_cylinder_was_lifted_the_material_spread_beyond_it(heaps):
+    for entry in heaps.values():
+        frame = read_dump(Path(entry["run_dir"]) / "final.dump")
+        center = frame.positions[:, :2].mean(axis=0)
+        spread = np.linalg.norm(frame.positions[:, :2] - center, axis=1)
+        cylinder_radius = 0.0205
+        assert (spread > cylinder_radius + 0.0025).mean() > 0.2
+        assert entry["measures"]["heap_radius_m"] > cylinder_radius
