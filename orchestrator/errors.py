@@ -64,3 +64,15 @@ class SimulationError(Error, RuntimeError):
         self.run_dir = Path(run_dir) if run_dir is not None else None
         self.returncode = returncode
         self.log_tail = log_tail
+
+
+class RunDirError(Error, ValueError):
+    """A run directory's inputs no longer match the hash it is named by, or are missing."""
+
+    def __init__(self, message: str, path: Path | str | None = None):
+        super().__init__(message)
+        self.path = Path(path) if path is not None else None
+
+
+class MissingExtraError(Error, ImportError):
+    """An optional feature needs an extra that is not installed; the message says how."""
