@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from orchestrator.calibrate.objective import compare
 from orchestrator.deck import render, render_text
 from orchestrator.runner import RunResult, execute
 from orchestrator.runspec import build_specs
@@ -46,9 +47,12 @@ def run_once(
     for spec in build_specs(workflow, experiments=experiments or None):
         update, close = progress(spec.label) if progress else (None, lambda: None)
         try:
-            results.append(execute(spec, base / "runs" / spec.run_id, on_progress=update))
+            result = execute(spec, base / "runs" / spec.run_id, on_progress=update)
         finally:
             close()
+        targets = workflow.experiment(spec.label).targets
+        result.targets = {c.measure: c.to_json() for c in compare(result.measures, targets)}
+        results.append(result)
     return results
 
 

@@ -133,14 +133,31 @@ def _progress_factory():
 
 
 def _table(results) -> str:
-    rows = []
+    lines = []
     for r in results:
-        if r.status == "complete":
-            shown = ", ".join(f"{k}={_fmt(v)}" for k, v in r.measures.items())
-            rows.append(f"{r.label}: {shown}  ({r.wall_time_s:.1f} s)")
-        else:
-            rows.append(f"{r.label}: FAILED {r.failure_kind}: {r.failure_reason}")
-    return "\n".join(rows)
+        if r.status != "complete":
+            lines.append(f"{r.label}: FAILED ({r.failure_kind}) {r.failure_reason}")
+            continue
+        lines.append(f"{r.label}: complete in {r.wall_time_s:.1f} s ({r.run_dir})")
+        experiment_units = _units(r.experiment)
+        for name, value in r.measures.items():
+            line = f"  {name:<16} {_fmt(value):>10} {experiment_units.get(name, '')}"
+            if name in r.targets:
+                t = r.targets[name]
+                verdict = "inside" if t["within"] else "outside"
+                line += (
+                    f"   target {_fmt(t['target'])} +- {_fmt(t['error'])}: {verdict} "
+                    f"({t['normalised']:+.1f} errors)"
+                )
+            lines.append(line)
+    return "\n".join(lines)
+
+
+def _units(kind: str) -> dict[str, str]:
+    from orchestrator.experiments import get_experiment
+
+    units = get_experiment(kind).measures
+    return {name: unit for name, unit in units.items() if unit not in ("1", "bool")}
 
 
 def _fmt(value) -> str:

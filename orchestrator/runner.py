@@ -40,6 +40,8 @@ class RunResult:
     loop_time_s: float | None = None
     warnings: list[str] = field(default_factory=list)
     run_dir: str = ""
+    #: measure -> comparison with the workflow's target (filled by the caller that knows them)
+    targets: dict[str, dict] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -51,6 +53,8 @@ class RunResult:
         out |= {"wall_time_s": self.wall_time_s, "run_id": self.run_id, "run_dir": self.run_dir}
         if self.status != "complete":
             out |= {"failure_kind": self.failure_kind, "failure_reason": self.failure_reason}
+        if self.targets:
+            out["targets"] = self.targets
         if self.warnings:
             out["warnings"] = self.warnings
         return out

@@ -1,8 +1,13 @@
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 REPO = Path(__file__).resolve().parents[1]
+
+# Hypothesis keeps no example database: tests never write into the repo.
+settings.register_profile("demcal", database=None)
+settings.load_profile("demcal")
 
 
 @pytest.fixture

@@ -1,0 +1,1 @@
+"""Calibrators and the objective they share."""
