@@ -103,7 +103,7 @@ def execute(
     except SimulationError as exc:
         result.failure_kind, result.failure_reason = exc.kind, exc.reason
         log.warning("%s failed (%s): %s", spec.label, exc.kind, exc.reason)
-        _write(run_dir, result)
+        write_result(run_dir, result)
         return result
     result.wall_time_s = engine.wall_time_s
     result.loop_time_s = engine.loop_time_s
@@ -113,12 +113,13 @@ def execute(
         result.measures = get_experiment(spec.experiment).measure(run_dir, spec)
     except Error as exc:
         result.failure_kind, result.failure_reason = "measure_error", str(exc)
-        _write(run_dir, result)
+        write_result(run_dir, result)
         return result
     result.status = "complete"
-    _write(run_dir, result)
+    write_result(run_dir, result)
     return result
 
 
-def _write(run_dir: Path, result: RunResult) -> None:
+def write_result(run_dir: Path, result: RunResult) -> None:
+    """``result.json``: what the run measured or how it failed."""
     (run_dir / RESULT_NAME).write_text(json.dumps(result.to_json(), indent=2, default=float))
