@@ -276,6 +276,12 @@ class ExecutorConfig(Strict):
                     f"got scheduler={self.scheduler!r}, cluster={self.cluster!r}",
                     field="scheduler",
                 )
+            if self.cluster not in (None, "local") and self.workers is None:
+                raise ConfigError(
+                    f"workers: a {self.cluster} cluster needs the number of workers to scale "
+                    "to, e.g. workers: 16",
+                    field="workers",
+                )
         return self
 
 

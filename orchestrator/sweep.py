@@ -1,0 +1,309 @@
+"""The sweep launcher: plan runs from a design, submit them, collect, record.
+
+Planning turns a workflow's design into RunSpecs and their run directories; the ledger
+decides which still need to run (``complete`` ones never do); runs go to an executor
+with at most ``slots`` in flight; each outcome becomes one ledger transaction. A stop
+request (SIGINT/SIGTERM through ``stop_on_signals``) ends the running engines, marks
+their runs ``interrupted`` and returns; the next sweep on the same directory resumes.
+Only this process writes the ledger.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import logging
+import os
+import signal
+import threading
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from orchestrator.design import parameter_sets, repeat_seeds
+from orchestrator.executors import open_backend
+from orchestrator.ledger import STATUSES, Finished, Ledger, LedgerError, NewRun
+from orchestrator.results import failure_summary
+from orchestrator.rundir import RUNS_DIR, RunDir
+from orchestrator.runspec import RunSpec, build_specs
+from orchestrator.task import Outcome, run_task
+from orchestrator.workflow import ExecutorConfig, Workflow, config_error, load_workflow
+
+log = logging.getLogger(__name__)
+
+LOCK_NAME = ".sweep.lock"
+POLL_S = 0.5
+#: How long to wait for running engines to stop after a stop request.
+STOP_GRACE_S = 60.0
+
+
+@dataclass
+class Progress:
+    """Counts of one sweep session, passed to ``on_progress`` after every change."""
+
+    total: int  # runs in the design
+    cached: int  # already complete (or failed, not retried) before this session
+    todo: int  # runs this session executes
+    done: int = 0
+    failed: int = 0
+    interrupted: int = 0
+    running: int = 0
+
+    @property
+    def finished(self) -> int:
+        return self.done + self.failed + self.interrupted
+
+
+@dataclass
+class SweepReport:
+    out_dir: Path
+    progress: Progress
+    counts: dict[str, int]  # ledger status counts over this design's runs
+    failures: list[dict[str, Any]] = field(default_factory=list)
+    stopped: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return not self.stopped and self.counts.get("failed", 0) == 0
+
+
+# --- planning ----------------------------------------------------------------------------
+
+
+def plan(workflow: Workflow) -> list[RunSpec]:
+    """Every run of the workflow's design: parameter set x experiment x repeat seed."""
+    design = workflow.design
+    repeats = design.repeats if design is not None else 1
+    specs: dict[str, RunSpec] = {}
+    for values in parameter_sets(design, workflow.parameters):
+        for config in workflow.experiments:
+            for seed in repeat_seeds(config.seed, repeats):
+                (spec,) = build_specs(workflow, values, experiments=[config.label], seed=seed)
+                if spec.run_id in specs:
+                    log.warning(
+                        "%s at %s: same run as an earlier one, run once", spec.label, values
+                    )
+                specs.setdefault(spec.run_id, spec)
+    return list(specs.values())
+
+
+def executor_config(
+    workflow: Workflow,
+    kind: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+) -> ExecutorConfig:
+    """The workflow's executor with command-line choices on top.
+
+    Choosing another kind drops the settings of the workflow's kind; a scheduler
+    address implies ``dask`` and replaces any cluster.
+    """
+    data = workflow.executor.model_dump(exclude_unset=True)
+    if scheduler is not None:
+        kind = kind or "dask"
+        data = {k: v for k, v in data.items() if k not in ("cluster", "cluster_kwargs")}
+        data["scheduler"] = scheduler
+    if kind is not None and kind != workflow.executor.kind:
+        data = {k: v for k, v in data.items() if k in ("workers", "scheduler")}
+    if kind is not None:
+        data["kind"] = kind
+    if workers is not None:
+        data["workers"] = workers
+    try:
+        return ExecutorConfig.model_validate(data)
+    except ValidationError as exc:
+        raise config_error(exc, ExecutorConfig, prefix="executor") from None
+
+
+# --- the launcher --------------------------------------------------------------------------
+
+
+def run_sweep(
+    source,
+    overrides: list[str] | None = None,
+    *,
+    out: Path | None = None,
+    executor: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    retry_failed: bool = False,
+    stop: threading.Event | None = None,
+    on_progress: Callable[[Progress], None] | None = None,
+) -> SweepReport:
+    """Run (or resume) the sweep of a workflow into ``out`` and report how it ended."""
+    workflow = load_workflow(source, overrides)
+    config = executor_config(workflow, executor, workers, scheduler)
+    out_dir = Path(out) if out is not None else workflow.output_dir
+    stop = stop or threading.Event()
+    with _exclusive(out_dir), Ledger.of(out_dir) as ledger:
+        specs = plan(workflow)
+        runs = {spec.run_id: RunDir.create(out_dir / RUNS_DIR, spec) for spec in specs}
+        ledger.add(_new_run(spec, runs[spec.run_id], out_dir) for spec in specs)
+        skip = {"complete", "failed"} if not retry_failed else {"complete"}
+        states = {row["id"]: row["status"] for row in ledger.rows()}
+        todo = [spec for spec in specs if states[spec.run_id] not in skip]
+        for spec in todo:
+            runs[spec.run_id].stop_engines()
+            runs[spec.run_id].clear_results()
+        progress = Progress(total=len(specs), cached=len(specs) - len(todo), todo=len(todo))
+        log.info(
+            "sweep %s: %d run(s), %d to run, %d cached in %s",
+            workflow.name,
+            progress.total,
+            progress.todo,
+            progress.cached,
+            out_dir,
+        )
+        launcher = _Launcher(ledger, runs, workflow.keep_dumps, progress, on_progress)
+        if todo and not stop.is_set():
+            with open_backend(config) as backend:
+                launcher.run(backend, todo, stop)
+        ids = set(runs)
+        rows = [row for row in ledger.rows() if row["id"] in ids]
+    counts = dict.fromkeys(STATUSES, 0)
+    for row in rows:
+        counts[row["status"]] += 1
+    failures = [failure_summary(row) for row in rows if row["status"] == "failed"]
+    return SweepReport(out_dir, progress, counts, failures, stopped=launcher.stopped)
+
+
+class _Launcher:
+    """Keeps ``slots`` runs in flight and turns each outcome into a ledger transaction."""
+
+    def __init__(self, ledger, runs, keep_dumps, progress, on_progress):
+        self.ledger = ledger
+        self.runs = runs
+        self.keep_dumps = keep_dumps
+        self.progress = progress
+        self.on_progress = on_progress or (lambda progress: None)
+        self.stopped = False
+
+    def run(self, backend, todo: list[RunSpec], stop: threading.Event) -> None:
+        queue = deque(todo)
+        inflight: dict[Future, RunSpec] = {}
+        try:
+            while queue or inflight:
+                if stop.is_set():
+                    break
+                while queue and len(inflight) < backend.slots:
+                    spec = queue.popleft()
+                    self.ledger.start(spec.run_id)
+                    future = backend.executor.submit(
+                        run_task,
+                        spec,
+                        str(self.runs[spec.run_id].path),
+                        self.keep_dumps,
+                        backend.stop,
+                    )
+                    inflight[future] = spec
+                    self._report(running=+1)
+                finished, _ = wait(inflight, timeout=POLL_S, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    self._record(inflight.pop(future), future)
+        finally:
+            if inflight or stop.is_set():
+                self.stopped = True
+                log.warning("stopping: %d running engine(s) will be ended", len(inflight))
+                backend.stop.set()
+                finished, _ = wait(inflight, timeout=STOP_GRACE_S)
+                for future in finished:
+                    self._record(inflight.pop(future), future, stopping=True)
+                for future, spec in inflight.items():
+                    future.cancel()
+                    self._finish(spec, Finished("interrupted", {}, "interrupted", "stopped"))
+
+    def _record(self, spec: RunSpec, future: Future, stopping: bool = False) -> None:
+        try:
+            outcome: Outcome = future.result()
+        except Exception as exc:  # the worker itself died (a killed process, a lost node)
+            kind = "interrupted" if stopping else "worker_error"
+            end = Finished(
+                "interrupted" if stopping else "failed", {}, kind, f"{type(exc).__name__}: {exc}"
+            )
+        else:
+            r = outcome.result
+            status = r.status
+            if status != "complete":
+                status = "interrupted" if r.failure_kind == "interrupted" else "failed"
+            end = Finished(
+                status,
+                r.measures,
+                r.failure_kind,
+                r.failure_reason,
+                r.loop_time_s,
+                outcome.wall_time_s,
+                outcome.host,
+            )
+        if end.status == "failed":
+            log.info("%s failed (%s): %s", spec.label, end.failure_kind, end.failure_reason)
+        self._finish(spec, end)
+
+    def _finish(self, spec: RunSpec, end: Finished) -> None:
+        self.ledger.finish(spec.run_id, end)
+        key = {"complete": "done", "failed": "failed", "interrupted": "interrupted"}[end.status]
+        self._report(running=-1, **{key: +1})
+
+    def _report(self, **changes: int) -> None:
+        for name, delta in changes.items():
+            setattr(self.progress, name, getattr(self.progress, name) + delta)
+        self.on_progress(self.progress)
+
+
+def _new_run(spec: RunSpec, run: RunDir, out_dir: Path) -> NewRun:
+    return NewRun(
+        id=spec.run_id,
+        experiment=spec.experiment,
+        label=spec.label,
+        parameters=dict(spec.values),
+        seed=spec.seed,
+        run_dir=str(run.path.relative_to(out_dir)),
+    )
+
+
+@contextlib.contextmanager
+def _exclusive(out_dir: Path) -> Iterator[None]:
+    """One sweep at a time per output directory (the kernel drops the lock if we die)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / LOCK_NAME, "a+") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "?"
+            raise LedgerError(
+                f"another sweep (pid {holder}) is running in {out_dir}; wait for it to end "
+                "or stop it first"
+            ) from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(str(os.getpid()))
+        handle.flush()
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+@contextlib.contextmanager
+def stop_on_signals(stop: threading.Event) -> Iterator[None]:
+    """SIGINT and SIGTERM set ``stop`` (a second one aborts at once); main thread only."""
+    previous = {}
+
+    def handler(signum, frame):
+        if stop.is_set():
+            raise KeyboardInterrupt
+        log.warning("%s: stopping the sweep; send it again to abort", signal.Signals(signum).name)
+        stop.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, handler)
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)

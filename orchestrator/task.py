@@ -1,0 +1,84 @@
+"""What a worker does with one run of a sweep, wherever it runs (thread, process, Dask).
+
+It executes the run in its prepared directory, prunes dumps, and returns an Outcome to
+the launcher. It never touches the ledger, so a cluster needs no shared database.
+Every failure comes back as a failed result with a kind; nothing raises.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from orchestrator.engine import engine_version
+from orchestrator.errors import ConfigError, Error, ReadError, RunDirError
+from orchestrator.rundir import RunDir
+from orchestrator.runner import RunResult, contact_parameters, execute, write_result
+from orchestrator.runspec import RunSpec
+
+if TYPE_CHECKING:
+    from orchestrator.executors import StopFlag
+
+log = logging.getLogger(__name__)
+
+#: Error classes raised around a run -> the failure kind recorded for it.
+ERROR_KINDS = (
+    (ConfigError, "config_error"),
+    (ReadError, "read_error"),
+    (RunDirError, "rundir_error"),
+    (Error, "error"),
+)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    result: RunResult
+    host: str
+    wall_time_s: float
+
+
+def run_task(spec: RunSpec, run_dir: str, keep_dumps: str, stop: StopFlag | None) -> Outcome:
+    """Run ``spec`` in ``run_dir`` (made by the launcher) and report how it went."""
+    start = time.monotonic()
+    path = Path(run_dir)
+    if stop is not None and stop.is_set():
+        result = _failed(spec, path, "interrupted", "stopped before it started")
+    elif (found := engine_version(spec.engine.executable)) != spec.engine_version:
+        result = _failed(
+            spec,
+            path,
+            "engine_mismatch",
+            f"this worker's engine is {found!r}, the run id was made for "
+            f"{spec.engine_version!r}; install the same LIGGGHTS on every worker",
+        )
+    else:
+        try:
+            result = execute(spec, path, stop=stop)
+        except Error as exc:
+            kind = next(k for cls, k in ERROR_KINDS if isinstance(exc, cls))
+            result = _failed(spec, path, kind, str(exc))
+        except Exception as exc:  # a bug must not end the sweep: it is data too
+            log.exception("%s: unexpected error", spec.label)
+            result = _failed(spec, path, "worker_error", f"{type(exc).__name__}: {exc}")
+        RunDir(path).prune_dumps(keep_dumps)
+    return Outcome(result, socket.gethostname(), time.monotonic() - start)
+
+
+def _failed(spec: RunSpec, path: Path, kind: str, reason: str) -> RunResult:
+    result = RunResult(
+        run_id=spec.run_id,
+        experiment=spec.experiment,
+        label=spec.label,
+        parameters=contact_parameters(spec),
+        seed=spec.seed,
+        status="failed",
+        failure_kind=kind,
+        failure_reason=reason,
+        run_dir=str(path),
+    )
+    write_result(path, result)
+    return result
