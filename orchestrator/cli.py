@@ -166,6 +166,117 @@ def _fmt(value) -> str:
     return str(value)
 
 
+# --- sweeps ----------------------------------------------------------------------------
+
+out_arg = click.argument("out", type=click.Path(file_okay=False, exists=True, path_type=Path))
+
+
+@cli.command()
+@workflow_arg
+@set_opt
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Runs at a time.")
+@click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default=None)
+@click.option("--scheduler", metavar="ADDRESS", default=None, help="A running Dask scheduler.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@click.option("--retry-failed", is_flag=True, help="Run the failed runs again too.")
+@format_opt
+def sweep(workflow, overrides, workers, executor_kind, scheduler, out, retry_failed, fmt):
+    """Run WORKFLOW's design; on an output directory of an earlier sweep, resume it.
+
+    Exits 1 when a run failed, 130 when stopped (Ctrl-C or SIGTERM; rerun to resume).
+    """
+    from orchestrator.sweep import run_sweep
+
+    update, close = _sweep_bar()
+    try:
+        report = run_sweep(
+            workflow,
+            list(overrides),
+            out=out,
+            executor=executor_kind,
+            workers=workers,
+            scheduler=scheduler,
+            retry_failed=retry_failed,
+            on_progress=update,
+            handle_signals=True,
+        )
+    finally:
+        close()
+    data = report.to_json()
+    click.echo(json.dumps(data, indent=2) if fmt == "json" else _status_text(data))
+    if report.stopped:
+        raise SystemExit(130)
+    if not report.ok:
+        raise SystemExit(1)
+
+
+@cli.command()
+@out_arg
+@format_opt
+def status(out: Path, fmt: str) -> None:
+    """Counts of OUT's runs by status, and the failures with their reasons."""
+    from orchestrator.results import sweep_status
+
+    data = sweep_status(out)
+    click.echo(json.dumps(data, indent=2) if fmt == "json" else _status_text(data))
+
+
+@cli.command()
+@out_arg
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "csv", "json", "parquet"]),
+    default="table",
+    show_default=True,
+)
+@click.option("--aggregate", is_flag=True, help="Mean and std over the repeats of each set.")
+@click.option("--output", type=click.Path(dir_okay=False, path_type=Path), default=None)
+def results(out: Path, fmt: str, aggregate: bool, output: Path | None) -> None:
+    """The runs of OUT as a table, one row per run (or per parameter set, --aggregate)."""
+    from orchestrator.results import render_results, results_frame
+
+    rendered = render_results(results_frame(out, aggregate=aggregate), fmt, output)
+    click.echo(str(rendered), nl=isinstance(rendered, Path) or not str(rendered).endswith("\n"))
+
+
+def _status_text(data: dict) -> str:
+    counts = ", ".join(f"{n} {status}" for status, n in data["counts"].items() if n)
+    lines = [f"{data['out_dir']}: {counts or 'no runs'}"]
+    if "cached" in data:
+        lines[0] += f" ({data['ran']} run now, {data['cached']} cached)"
+    for f in data["failures"]:
+        values = ", ".join(f"{k}={_fmt(v)}" for k, v in f["parameters"].items())
+        lines.append(
+            f"  failed {f['id'][:12]} {f['label']} [{values}] seed={f['seed']}: "
+            f"{f['failure_kind']}: {f['failure_reason']}"
+        )
+    return "\n".join(lines)
+
+
+def _sweep_bar():
+    """A tqdm bar on stderr over the runs of a sweep: done, failed, running, ETA."""
+    from tqdm import tqdm
+
+    bar = None
+
+    def update(p) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=p.todo, desc="sweep", unit="run", file=sys.stderr, dynamic_ncols=True)
+        bar.n = p.finished
+        bar.set_postfix_str(
+            f"done={p.done} failed={p.failed} running={p.running} cached={p.cached}",
+            refresh=True,
+        )
+
+    def close() -> None:
+        if bar is not None:
+            bar.close()
+
+    return update, close
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status so tests can call it in-process."""
     try:

@@ -71,6 +71,18 @@ class SweepReport:
     def ok(self) -> bool:
         return not self.stopped and self.counts.get("failed", 0) == 0
 
+    def to_json(self) -> dict[str, Any]:
+        p = self.progress
+        return {
+            "out_dir": str(self.out_dir),
+            "runs": p.total,
+            "cached": p.cached,
+            "ran": p.finished,
+            "counts": self.counts,
+            "stopped": self.stopped,
+            "failures": self.failures,
+        }
+
 
 # --- planning ----------------------------------------------------------------------------
 
@@ -134,13 +146,19 @@ def run_sweep(
     retry_failed: bool = False,
     stop: threading.Event | None = None,
     on_progress: Callable[[Progress], None] | None = None,
+    handle_signals: bool = False,
 ) -> SweepReport:
-    """Run (or resume) the sweep of a workflow into ``out`` and report how it ended."""
+    """Run (or resume) the sweep of a workflow into ``out`` and report how it ended.
+
+    ``stop`` ends the sweep cleanly when set; ``handle_signals`` sets it on SIGINT and
+    SIGTERM (the command line does this; it needs the main thread).
+    """
     workflow = load_workflow(source, overrides)
     config = executor_config(workflow, executor, workers, scheduler)
     out_dir = Path(out) if out is not None else workflow.output_dir
     stop = stop or threading.Event()
-    with _exclusive(out_dir), Ledger.of(out_dir) as ledger:
+    signals = stop_on_signals(stop) if handle_signals else contextlib.nullcontext()
+    with signals, _exclusive(out_dir), Ledger.of(out_dir) as ledger:
         specs = plan(workflow)
         runs = {spec.run_id: RunDir.create(out_dir / RUNS_DIR, spec) for spec in specs}
         ledger.add(_new_run(spec, runs[spec.run_id], out_dir) for spec in specs)
