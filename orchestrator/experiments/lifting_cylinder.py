@@ -26,10 +26,11 @@ from orchestrator.io import ParticleFrame, read_dump
 from orchestrator.measures.aor import angle_of_repose
 from orchestrator.rigs import open_cylinder, stl_text
 
-#: Solid fraction assumed for the settled bed (poured spheres) and reachable by the
-#: random insertion (insert/pack fails well above 0.3), used only to size the rig.
+#: Solid fractions used only to size the rig: the settled bed (poured spheres), and what
+#: the random insertion reaches reliably (insert/pack under-fills near 0.3, and split over
+#: two MPI ranks already at 0.25).
 BED_PACKING = 0.6
-INSERT_PACKING = 0.25
+INSERT_PACKING = 0.2
 MESH_FILE = "cylinder.stl"
 
 

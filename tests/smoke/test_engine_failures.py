@@ -59,3 +59,14 @@ def test_a_timeout_kills_the_engine_and_says_so(tmp_path):
     assert result.status == "failed"
     assert result.failure_kind == "timeout"
     assert "1.5 s" in result.failure_reason
+
+
+def test_two_mpi_ranks_run_the_same_scene(tmp_path):
+    """``engine.mpi_ranks > 1`` goes through mpirun (slower here than one process, but a
+    large scene on a cluster node needs it); the particles are all inserted and kept."""
+    workflow = load_workflow(SMOKE, ["engine.mpi_ranks=2", "experiments.0.geometry.particles=200"])
+    (spec,) = build_specs(workflow)
+    result = execute(spec, tmp_path / "run")
+    assert result.status == "complete", result.failure_reason
+    assert result.measures["particles"] == 200
+    assert "on 2 procs" in (tmp_path / "run" / "log.liggghts").read_text()
