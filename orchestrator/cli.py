@@ -110,6 +110,23 @@ def view(run_dir: Path, out: Path | None) -> None:
     click.echo(str(view_run(run_dir, out)))
 
 
+@cli.command()
+@workflow_arg
+@set_opt
+@click.option("--experiment", default=None, help="The bulk_density experiment to use.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@click.option("--max-runs", type=int, default=4, show_default=True)
+@format_opt
+def density(workflow: Path, overrides, experiment, out, max_runs: int, fmt: str) -> None:
+    """Find the particle density that gives WORKFLOW's target bulk density."""
+    from orchestrator.calibrate.density import calibrate_density
+
+    solution = calibrate_density(workflow, list(overrides), experiment, out, max_runs=max_runs)
+    click.echo(json.dumps(solution.to_json(), indent=2) if fmt == "json" else solution.describe())
+    if not solution.converged:
+        raise SystemExit(1)
+
+
 def _progress_factory():
     """A tqdm bar on stderr per run, showing simulated time and the deck's phase."""
     from tqdm import tqdm

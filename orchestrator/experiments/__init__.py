@@ -4,9 +4,16 @@ from __future__ import annotations
 
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment
+from orchestrator.experiments.bulk_density import BulkDensity
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
 
-REGISTRY: dict[str, Experiment] = {e.kind: e for e in (LiftingCylinder(),)}
+REGISTRY: dict[str, Experiment] = {
+    e.kind: e
+    for e in (
+        LiftingCylinder(),
+        BulkDensity(),
+    )
+}
 
 
 def get_experiment(kind: str) -> Experiment:

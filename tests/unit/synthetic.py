@@ -57,3 +57,25 @@ def flat_layer(radius: float = 0.0025, n_side: int = 20, seed: int = 5) -> Parti
 
 def synthetic_outputs_lifting_cylinder(spec) -> ParticleFrame:
     return cone_heap(30.0, radius=spec.material.max_radius)
+
+
+def cubic_lattice(radius: float, counts: tuple[int, int, int], origin=(0.0, 0.0, 0.0), **extra):
+    """Spheres touching on a simple cubic lattice (solid fraction pi/6), the first one's
+    lower corner at ``origin``."""
+    axes = [origin[k] + radius + 2.0 * radius * np.arange(counts[k]) for k in range(3)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    return ParticleFrame.from_arrays(grid, radius, **extra)
+
+
+def synthetic_outputs_bulk_density(spec) -> dict[str, ParticleFrame]:
+    """A cubic lattice that fills the container exactly, poured 3 layers above the rim."""
+    from orchestrator.experiments.bulk_density import rig
+
+    r = rig(spec)
+    radius = spec.material.max_radius
+    across = round(r.width / (2 * radius))
+    layers = round(r.height / (2 * radius))
+    origin = (-r.width / 2, -r.width / 2, 0.0)
+    filled = cubic_lattice(radius, (across, across, layers + 3), origin)
+    final = cubic_lattice(radius, (across, across, layers), origin)
+    return {"filled": filled, "final": final}

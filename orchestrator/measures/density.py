@@ -1,0 +1,112 @@
+"""Bulk density and packing fraction of a filled container.
+
+Implements the filled-container procedure of chapter §1.5.3: a container of known volume
+is filled, struck off level with its rim and weighed; the bulk density is the mass of the
+particles inside divided by the container volume. A particle counts as inside when its
+centre is (the weighing counts whole particles, those sticking out above the rim by less
+than a radius included). The packing fraction is the solid volume over the same volume.
+
+``core_packing_fraction`` samples an inner box away from the walls, floor and top, where
+the wall effect of a small container does not thin the packing: the fraction of a regular
+grid of points in the box that lies inside some sphere (the solid volume cut exactly by
+the box, up to the grid spacing).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from orchestrator.errors import MeasureError
+from orchestrator.io.frame import ParticleFrame
+
+#: (xlo, xhi, ylo, yhi, zlo, zhi) in m
+Box = tuple[float, float, float, float, float, float]
+
+
+@dataclass(frozen=True)
+class ContainerFill:
+    bulk_density_kg_m3: float
+    packing_fraction: float
+    mass_kg: float
+    particles: int
+
+
+def box_volume(box: Box) -> float:
+    xlo, xhi, ylo, yhi, zlo, zhi = box
+    return max(xhi - xlo, 0.0) * max(yhi - ylo, 0.0) * max(zhi - zlo, 0.0)
+
+
+def inside_box(frame: ParticleFrame, box: Box) -> np.ndarray:
+    """Mask of the particles whose centres lie inside ``box`` (faces included)."""
+    lo = np.asarray(box[0::2])
+    hi = np.asarray(box[1::2])
+    return np.all((frame.positions >= lo) & (frame.positions <= hi), axis=1)
+
+
+def sphere_volumes(frame: ParticleFrame) -> np.ndarray:
+    return 4.0 / 3.0 * np.pi * frame.radii**3
+
+
+def particle_masses(frame: ParticleFrame, density: float | None = None) -> np.ndarray:
+    """Masses from the frame, or from ``density`` when the dump carried none."""
+    if frame.masses is not None:
+        return frame.masses
+    if density is None:
+        raise MeasureError("the frame has no masses; give the particle density")
+    return density * sphere_volumes(frame)
+
+
+def container_fill(
+    frame: ParticleFrame, container: Box, *, density: float | None = None
+) -> ContainerFill:
+    """Bulk density and packing fraction of the particles inside ``container``."""
+    volume = box_volume(container)
+    if volume <= 0:
+        raise MeasureError(f"the container {container} has no volume")
+    inside = inside_box(frame, container)
+    if not inside.any():
+        raise MeasureError(f"no particle centre lies inside the container {container}")
+    mass = float(particle_masses(frame, density)[inside].sum())
+    solid = float(sphere_volumes(frame)[inside].sum())
+    return ContainerFill(
+        bulk_density_kg_m3=mass / volume,
+        packing_fraction=solid / volume,
+        mass_kg=mass,
+        particles=int(inside.sum()),
+    )
+
+
+def core_packing_fraction(
+    frame: ParticleFrame, core: Box, *, points_per_diameter: int = 12, neighbours: int = 8
+) -> float:
+    """Solid fraction in an inner sampling box, on a grid of points in the box.
+
+    A point is solid when it lies inside one of its ``neighbours`` nearest sphere centres
+    (enough for any moderate size ratio).
+    """
+    from scipy.spatial import cKDTree
+
+    if box_volume(core) <= 0:
+        raise MeasureError(f"the sampling box {core} has no volume")
+    if len(frame) == 0:
+        return 0.0
+    spacing = 2.0 * float(np.min(frame.radii)) / points_per_diameter
+    axes = [
+        np.arange(lo + spacing / 2, hi, spacing)
+        for lo, hi in zip(core[0::2], core[1::2], strict=True)
+    ]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    k = min(neighbours, len(frame))
+    distance, index = cKDTree(frame.positions).query(grid, k=k)
+    distance = distance.reshape(len(grid), k)
+    index = index.reshape(len(grid), k)
+    solid = np.any(distance < frame.radii[index], axis=1)
+    return float(solid.mean())
+
+
+def inset(box: Box, sides: float, bottom: float, top: float) -> Box:
+    """``box`` shrunk by ``sides`` on its four walls, ``bottom`` and ``top`` vertically."""
+    xlo, xhi, ylo, yhi, zlo, zhi = box
+    return (xlo + sides, xhi - sides, ylo + sides, yhi - sides, zlo + bottom, zhi - top)

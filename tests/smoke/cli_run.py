@@ -1,0 +1,22 @@
+"""Run a smoke workflow through the real CLI in-process and return its JSON entries."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+from orchestrator.cli import main
+
+
+def run_workflow(workflow: Path, out: Path, *overrides: str, command: str = "run") -> list[dict]:
+    """``demcal <command> WORKFLOW --format json --out OUT --set ...``; asserts exit 0."""
+    argv = [command, str(workflow), "--format", "json", "--out", str(out)]
+    for item in overrides:
+        argv += ["--set", item]
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        status = main(argv)
+    assert status == 0, buffer.getvalue()
+    return json.loads(buffer.getvalue())
