@@ -13,10 +13,12 @@ import contextlib
 import logging
 import multiprocessing
 import os
+import signal
 import threading
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass
+from multiprocessing.managers import SyncManager
 from typing import Any, Protocol
 
 from orchestrator.errors import ConfigError, MissingExtraError
@@ -76,9 +78,20 @@ def _local(config: ExecutorConfig) -> Iterator[Backend]:
         with ThreadPoolExecutor(workers, thread_name_prefix="demcal-run") as pool:
             yield Backend(pool, workers, threading.Event(), f"local, {workers} thread(s)")
         return
+    # Ctrl-C reaches every process of the terminal's group: the workers and the manager
+    # ignore it and let the launcher stop them through the event, ending their engines.
     context = multiprocessing.get_context("spawn")
-    with context.Manager() as manager, ProcessPoolExecutor(workers, mp_context=context) as pool:
-        yield Backend(pool, workers, manager.Event(), f"local, {workers} process(es)")
+    manager = SyncManager(ctx=context)
+    manager.start(_ignore_sigint)
+    try:
+        with ProcessPoolExecutor(workers, context, initializer=_ignore_sigint) as pool:
+            yield Backend(pool, workers, manager.Event(), f"local, {workers} process(es)")
+    finally:
+        manager.shutdown()
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 class DaskStop:
@@ -142,7 +155,7 @@ def _cluster(kind: str, config: ExecutorConfig):
     if kind == "local":
         kwargs.setdefault("n_workers", config.workers or cores())
         kwargs.setdefault("threads_per_worker", 1)
-        kwargs.setdefault("dashboard_address", None)
+        kwargs.setdefault("dashboard_address", ":0")  # a free port, never a clash
     try:
         cluster = cluster_class(**kwargs)
     except TypeError as exc:

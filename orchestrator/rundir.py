@@ -58,10 +58,13 @@ class RunDir:
 
     @classmethod
     def create(cls, root: Path, spec: RunSpec) -> RunDir:
-        """The run directory of ``spec`` under ``root``, written now if it does not exist."""
+        """The run directory of ``spec`` under ``root``, written now if it does not exist.
+
+        The inputs are rendered every time; an existing directory whose inputs differ
+        from the fresh ones is an error (an experiment's code changed without a new
+        ``version``, so its cached results would no longer match their id).
+        """
         target = Path(root) / spec.run_id
-        if target.exists():
-            return cls.open(target)
         target.parent.mkdir(parents=True, exist_ok=True)
         scratch = target.parent / f".new-{spec.run_id[:16]}-{uuid.uuid4().hex[:8]}"
         try:
@@ -70,15 +73,25 @@ class RunDir:
             render(spec, scratch)
             manifest = {p.name: _sha256(p) for p in sorted(scratch.iterdir())}
             (scratch / INPUTS_NAME).write_text(json.dumps(manifest, indent=2, sort_keys=True))
-            try:
-                scratch.rename(target)
-            except OSError:
-                if not target.exists():
-                    raise
-                # another process made it first; its copy is checked below
+            if not target.exists():
+                with contextlib.suppress(OSError):  # another process may make it first
+                    scratch.rename(target)
         finally:
             shutil.rmtree(scratch, ignore_errors=True)
-        return cls.open(target)
+        run = cls.open(target)
+        stored = run.manifest()
+        changed = sorted(
+            k for k in manifest.keys() | stored.keys() if manifest.get(k) != stored.get(k)
+        )
+        if changed:
+            raise RunDirError(
+                f"run directory {target}: {', '.join(changed)} rendered now differ from the "
+                f"stored inputs although the run id is the same; the {spec.experiment} "
+                "experiment changed without a new version: raise its version (or remove "
+                "the directory)",
+                target,
+            )
+        return run
 
     @classmethod
     def open(cls, path: Path) -> RunDir:
@@ -113,8 +126,12 @@ class RunDir:
                 )
         return run
 
+    def manifest(self) -> dict[str, str]:
+        """Input file name -> sha256, as recorded when the directory was made."""
+        return json.loads((self.path / INPUTS_NAME).read_text())
+
     def inputs(self) -> set[str]:
-        return set(json.loads((self.path / INPUTS_NAME).read_text())) | {INPUTS_NAME}
+        return set(self.manifest()) | {INPUTS_NAME}
 
     def result(self) -> dict[str, Any] | None:
         try:

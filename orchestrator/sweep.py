@@ -26,6 +26,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from orchestrator.design import parameter_sets, repeat_seeds
+from orchestrator.errors import ConfigError
 from orchestrator.executors import open_backend
 from orchestrator.ledger import STATUSES, Finished, Ledger, LedgerError, NewRun
 from orchestrator.results import failure_summary
@@ -160,34 +161,52 @@ def run_sweep(
     signals = stop_on_signals(stop) if handle_signals else contextlib.nullcontext()
     with signals, _exclusive(out_dir), Ledger.of(out_dir) as ledger:
         specs = plan(workflow)
-        runs = {spec.run_id: RunDir.create(out_dir / RUNS_DIR, spec) for spec in specs}
-        ledger.add(_new_run(spec, runs[spec.run_id], out_dir) for spec in specs)
+        runs, refused = _prepare(specs, out_dir / RUNS_DIR)
+        ledger.add(_new_run(spec) for spec in specs)
         skip = {"complete", "failed"} if not retry_failed else {"complete"}
         states = {row["id"]: row["status"] for row in ledger.rows()}
         todo = [spec for spec in specs if states[spec.run_id] not in skip]
-        for spec in todo:
-            runs[spec.run_id].stop_engines()
-            runs[spec.run_id].clear_results()
         progress = Progress(total=len(specs), cached=len(specs) - len(todo), todo=len(todo))
+        launcher = _Launcher(ledger, runs, workflow.keep_dumps, progress, on_progress)
+        for spec in todo:
+            if spec.run_id in refused:
+                launcher.refuse(spec, refused[spec.run_id])
+            else:
+                runs[spec.run_id].stop_engines()
+                runs[spec.run_id].clear_results()
+        todo = [spec for spec in todo if spec.run_id not in refused]
         log.info(
-            "sweep %s: %d run(s), %d to run, %d cached in %s",
+            "sweep %s: %d run(s), %d to run, %d cached, %d refused, in %s",
             workflow.name,
             progress.total,
-            progress.todo,
+            len(todo),
             progress.cached,
+            len(refused),
             out_dir,
         )
-        launcher = _Launcher(ledger, runs, workflow.keep_dumps, progress, on_progress)
         if todo and not stop.is_set():
             with open_backend(config) as backend:
                 launcher.run(backend, todo, stop)
-        ids = set(runs)
+        ids = {spec.run_id for spec in specs}
         rows = [row for row in ledger.rows() if row["id"] in ids]
     counts = dict.fromkeys(STATUSES, 0)
     for row in rows:
         counts[row["status"]] += 1
     failures = [failure_summary(row) for row in rows if row["status"] == "failed"]
     return SweepReport(out_dir, progress, counts, failures, stopped=launcher.stopped)
+
+
+def _prepare(specs: list[RunSpec], root: Path) -> tuple[dict[str, RunDir], dict[str, str]]:
+    """The run directory of every spec; a spec whose deck cannot be rendered (an unsafe
+    parameter set, a rig too small) is refused with the reason, and the sweep goes on."""
+    runs, refused = {}, {}
+    for spec in specs:
+        try:
+            runs[spec.run_id] = RunDir.create(root, spec)
+        except ConfigError as exc:  # a damaged run directory (RunDirError) is not refused
+            log.info("%s at %s: refused: %s", spec.label, spec.values, exc)
+            refused[spec.run_id] = str(exc)
+    return runs, refused
 
 
 class _Launcher:
@@ -235,6 +254,11 @@ class _Launcher:
                     future.cancel()
                     self._finish(spec, Finished("interrupted", {}, "interrupted", "stopped"))
 
+    def refuse(self, spec: RunSpec, reason: str) -> None:
+        """A run whose deck could not be rendered: failed before it started."""
+        self._report(running=+1)
+        self._finish(spec, Finished("failed", {}, "config_error", reason))
+
     def _record(self, spec: RunSpec, future: Future, stopping: bool = False) -> None:
         try:
             outcome: Outcome = future.result()
@@ -272,14 +296,14 @@ class _Launcher:
         self.on_progress(self.progress)
 
 
-def _new_run(spec: RunSpec, run: RunDir, out_dir: Path) -> NewRun:
+def _new_run(spec: RunSpec) -> NewRun:
     return NewRun(
         id=spec.run_id,
         experiment=spec.experiment,
         label=spec.label,
         parameters=dict(spec.values),
         seed=spec.seed,
-        run_dir=str(run.path.relative_to(out_dir)),
+        run_dir=f"{RUNS_DIR}/{spec.run_id}",
     )
 
 

@@ -58,6 +58,7 @@ def run_task(spec: RunSpec, run_dir: str, keep_dumps: str, stop: StopFlag | None
     else:
         try:
             result = execute(spec, path, stop=stop)
+            RunDir.open(path)  # the runner rendered the inputs again: still the same?
         except Error as exc:
             kind = next(k for cls, k in ERROR_KINDS if isinstance(exc, cls))
             result = _failed(spec, path, kind, str(exc))
