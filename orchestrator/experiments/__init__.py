@@ -5,6 +5,7 @@ from __future__ import annotations
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment
 from orchestrator.experiments.bulk_density import BulkDensity
+from orchestrator.experiments.drop_test import DropTest
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
 
 REGISTRY: dict[str, Experiment] = {
@@ -12,6 +13,7 @@ REGISTRY: dict[str, Experiment] = {
     for e in (
         LiftingCylinder(),
         BulkDensity(),
+        DropTest(),
     )
 }
 

@@ -79,3 +79,44 @@ def synthetic_outputs_bulk_density(spec) -> dict[str, ParticleFrame]:
     filled = cubic_lattice(radius, (across, across, layers + 3), origin)
     final = cubic_lattice(radius, (across, across, layers), origin)
     return {"filled": filled, "final": final}
+
+
+def impact_series(
+    restitution: float,
+    *,
+    drop: float = 0.05,
+    gravity: float = 9.81,
+    contact_time: float = 8e-4,
+    interval: float = 5e-5,
+    after: float = 0.01,
+) -> dict[str, np.ndarray]:
+    """Gap and normal velocity of a particle falling ``drop`` onto a wall (``gravity`` 0:
+    approaching at sqrt(2 g drop) without gravity) and leaving after ``contact_time`` at
+    ``restitution`` times the impact speed, sampled every ``interval``."""
+    impact = np.sqrt(2 * 9.81 * drop)
+    t_touch = np.sqrt(2 * drop / gravity) if gravity > 0 else drop / impact
+    t_leave = t_touch + contact_time
+    rebound = restitution * impact
+    time = np.arange(0.0, t_leave + after, interval)
+    before, during = time < t_touch, (time >= t_touch) & (time < t_leave)
+    after_mask = time >= t_leave
+    gap = np.empty_like(time)
+    velocity = np.empty_like(time)
+    if gravity > 0:
+        gap[before] = drop - 0.5 * gravity * time[before] ** 2
+    else:
+        gap[before] = drop - impact * time[before]
+    velocity[before] = -impact + gravity * (t_touch - time[before])
+    phase = (time[during] - t_touch) / contact_time
+    gap[during] = -1e-5 * np.sin(np.pi * phase)
+    velocity[during] = -impact + (impact + rebound) * phase
+    s = time[after_mask] - t_leave
+    gap[after_mask] = rebound * s - 0.5 * gravity * s**2
+    velocity[after_mask] = rebound - gravity * s
+    return {"time": time, "gap": gap, "velocity": velocity}
+
+
+def synthetic_outputs_drop_test(spec) -> dict[str, np.ndarray]:
+    if spec.geometry.target == "wall":
+        return impact_series(spec.contact.wall_restitution_value)
+    return impact_series(spec.contact.restitution, gravity=0.0)
