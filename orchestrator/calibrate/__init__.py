@@ -1,1 +1,8 @@
-"""Calibrators and the objective they share."""
+"""Calibrators (ask/tell) and the objective, analysis and surfaces they share."""
+
+from orchestrator.calibrate.base import Calibrator, Observation, Result
+from orchestrator.calibrate.factorial import Factorial
+from orchestrator.calibrate.space import Space
+from orchestrator.workflow import Target
+
+__all__ = ["Calibrator", "Factorial", "Observation", "Result", "Space", "Target"]

@@ -1,0 +1,199 @@
+"""Contour overlays of a calibration, in the manner of the chapter's Figure 1.5.
+
+One panel per measure (its surface, the target isoline and its shaded band, the grid
+points, failed ones crossed), an overlay of all bands with the feasible region and the
+chosen point, and the cumulative error. With more than two free parameters every pair
+gets its own figure, sliced through the chosen point.
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.calibrate.analysis import evaluate_bands
+from orchestrator.calibrate.base import FLOW_MEASURE, Calibrator, Result
+from orchestrator.params import PARAMETERS
+
+RESOLUTION = 121
+BAND_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
+
+def axis_label(name: str) -> str:
+    info = PARAMETERS.get(name)
+    unit = info.unit if info else ""
+    return f"{name} [{'-' if unit in ('', '1') else unit}]"
+
+
+def plot_calibration(
+    calibrator: Calibrator, result: Result, out_dir: str | Path, units: dict | None = None
+) -> list[Path]:
+    """Write ``calibration[_a_b].png/.svg`` for every pair of free parameters."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    space = calibrator.space
+    names = space.names
+    pairs = list(itertools.combinations(range(space.dim), 2)) or [(0, None)]
+    surfaces = calibrator.surfaces()
+    best_unit = space.to_unit([result.analysis.best])[0]
+    written = []
+    for i, j in pairs:
+        stem = "calibration" if len(pairs) == 1 else f"calibration_{names[i]}_{names[j]}"
+        fig = _figure(calibrator, result, surfaces, best_unit, i, j, units or {})
+        for suffix in (".png", ".svg"):
+            path = out_dir / f"{stem}{suffix}"
+            fig.savefig(path, dpi=110)
+            written.append(path)
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    return written
+
+
+def _slice(space, best_unit, i, j):
+    u = np.linspace(0.0, 1.0, RESOLUTION)
+    if j is None:
+        points = np.tile(best_unit, (RESOLUTION, 1))
+        points[:, i] = u
+        return points, (u,)
+    gu, gv = np.meshgrid(u, u, indexing="xy")
+    points = np.tile(best_unit, (gu.size, 1))
+    points[:, i] = gu.ravel()
+    points[:, j] = gv.ravel()
+    return points, (gu, gv)
+
+
+def _figure(cal: Calibrator, result: Result, surfaces, best_unit, i, j, units):
+    from matplotlib import pyplot as plt
+
+    space = cal.space
+    points, grid = _slice(space, best_unit, i, j)
+    bands = evaluate_bands(
+        points,
+        {n: s.predict for n, s in surfaces.items()},
+        cal.targets,
+        weights=cal.weights,
+        spread=cal.spread(),
+        widen=cal.widen,
+        blocked=cal.blocked(),
+    )
+    measures = list(cal.targets)
+    panels = len(measures) + 2
+    cols = 2 if panels == 4 else min(panels, 3)
+    rows = -(-panels // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.4 * rows), squeeze=False)
+    flat = axes.ravel()
+    for ax in flat[panels:]:
+        ax.set_visible(False)
+    if j is None:
+        raise NotImplementedError("one free parameter: plot the measure against it instead")
+    gu, gv = grid
+    shape = gu.shape
+    x = space.low[i] + gu * space.span[i]
+    y = space.low[j] + gv * space.span[j]
+    best = result.analysis.best
+    observed = _observed(cal, i, j)
+
+    for ax, name in zip(flat, measures, strict=False):
+        target = cal.targets[name]
+        z = bands.values[name].reshape(shape)
+        filled = ax.contourf(x, y, z, levels=14, cmap="viridis")
+        fig.colorbar(filled, ax=ax, label=f"{name} [{units.get(name, '')}]".replace(" []", ""))
+        ax.contourf(
+            x,
+            y,
+            bands.inside[name].reshape(shape).astype(float),
+            levels=[0.5, 1.5],
+            colors="white",
+            alpha=0.45,
+        )
+        ax.contour(x, y, z, levels=[target.value], colors="black", linewidths=1.6)
+        ax.contour(
+            x,
+            y,
+            z,
+            levels=sorted({target.value - target.error, target.value + target.error}),
+            colors="black",
+            linewidths=0.8,
+            linestyles="--",
+        )
+        ax.set_title(f"{name}: target {target.value:g} ± {target.error:g}")
+        _decorate(ax, space, i, j, observed, best)
+
+    ax = flat[len(measures)]
+    for k, name in enumerate(measures):
+        ax.contourf(
+            x,
+            y,
+            bands.inside[name].reshape(shape).astype(float),
+            levels=[0.5, 1.5],
+            colors=BAND_COLORS[k % len(BAND_COLORS)],
+            alpha=0.35,
+        )
+        ax.plot([], [], color=BAND_COLORS[k % len(BAND_COLORS)], lw=8, alpha=0.5, label=name)
+    feasible = bands.feasible.reshape(shape)
+    if feasible.any():
+        ax.contourf(x, y, feasible.astype(float), levels=[0.5, 1.5], colors="black", alpha=0.6)
+        ax.plot([], [], color="black", lw=8, alpha=0.6, label="all bands")
+    if bands.blocked.any():
+        ax.contourf(
+            x,
+            y,
+            bands.blocked.reshape(shape).astype(float),
+            levels=[0.5, 1.5],
+            colors="none",
+            hatches=["xx"],
+        )
+        ax.plot([], [], color="grey", lw=0, marker="s", label="did not flow")
+    ax.set_title(f"overlay: {result.verdict}")
+    _decorate(ax, space, i, j, observed, best)
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
+
+    ax = flat[len(measures) + 1]
+    cumulative = np.log10(bands.cumulative.reshape(shape) + 1e-3)
+    filled = ax.contourf(x, y, cumulative, levels=14, cmap="magma_r")
+    fig.colorbar(filled, ax=ax, label="log10 cumulative error")
+    ax.set_title("cumulative error Σ((y−t)/e)²")
+    _decorate(ax, space, i, j, observed, best)
+
+    sliced = "" if space.dim == 2 else " (other parameters at the chosen point)"
+    fig.suptitle(
+        f"{result.method} calibration: {result.verdict}, {result.runs} runs "
+        f"({result.failed} failed){sliced}"
+    )
+    fig.tight_layout()
+    return fig
+
+
+def _observed(cal: Calibrator, i, j):
+    names = cal.space.names
+    ok, failed, stopped = [], [], []
+    for obs in cal.observations:
+        xy = (obs.params[names[i]], obs.params[names[j]])
+        if not obs.ok:
+            failed.append(xy)
+        elif obs.measures.get(FLOW_MEASURE, True) is False:
+            stopped.append(xy)
+        else:
+            ok.append(xy)
+    return ok, failed, stopped
+
+
+def _decorate(ax, space, i, j, observed, best):
+    ok, failed, stopped = observed
+    if ok:
+        ax.plot(*np.array(ok).T, "k.", ms=4, label="_runs")
+    if stopped:
+        ax.plot(*np.array(stopped).T, "^", color="grey", ms=5, label="_no flow")
+    if failed:
+        ax.plot(*np.array(failed).T, "rx", ms=7, mew=2, label="_failed")
+    ax.plot(best[space.names[i]], best[space.names[j]], "*", color="red", ms=15, mec="white")
+    ax.set_xlabel(axis_label(space.names[i]))
+    ax.set_ylabel(axis_label(space.names[j]))
+    ax.set_xlim(space.low[i], space.high[i])
+    ax.set_ylim(space.low[j], space.high[j])
