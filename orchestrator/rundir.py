@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from orchestrator.deck import DECK_NAME, FINAL_DUMP, render
+from orchestrator.engine import LOG_NAME, STDERR_NAME, STDOUT_NAME
 from orchestrator.errors import RunDirError
 from orchestrator.runner import RESULT_NAME, SPEC_NAME
 from orchestrator.runspec import content_id
@@ -154,7 +155,7 @@ class RunDir:
         """Delete every dump frame but the final one (``keep_dumps: final``); bytes freed."""
         if keep_dumps == "all":
             return 0
-        keep = self.inputs() | {FINAL_DUMP}
+        keep = self.inputs() | {FINAL_DUMP, LOG_NAME, STDOUT_NAME, STDERR_NAME, RESULT_NAME}
         freed = 0
         for file in self.path.rglob("*"):
             if file.is_file() and file.name not in keep and _is_dump(file):

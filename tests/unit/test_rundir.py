@@ -1,0 +1,124 @@
+"""Run directories: named by their inputs, checked on open, results apart from inputs."""
+
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+
+from orchestrator.deck import DECK_NAME, FINAL_DUMP
+from orchestrator.errors import RunDirError
+from orchestrator.experiments import get_experiment
+from orchestrator.rundir import INPUTS_NAME, RunDir
+from orchestrator.runner import RESULT_NAME, SPEC_NAME
+from orchestrator.runspec import build_specs
+from orchestrator.workflow import load_workflow
+from tests.sweep_workflow import workflow_data
+
+
+@pytest.fixture
+def spec():
+    (spec,) = build_specs(load_workflow(workflow_data()), values={"rolling_friction": 0.2})
+    return spec
+
+
+def test_a_new_run_directory_holds_its_inputs_under_its_id(tmp_path, spec):
+    run = RunDir.create(tmp_path, spec)
+    assert run.path == tmp_path / spec.run_id
+    names = {p.name for p in run.path.iterdir()}
+    assert {SPEC_NAME, DECK_NAME, INPUTS_NAME, "cylinder.stl"} <= names
+    assert json.loads((run.path / SPEC_NAME).read_text()) == spec.canonical()
+    assert set(run.manifest()) == names - {INPUTS_NAME}
+    assert [p.name for p in tmp_path.iterdir()] == [spec.run_id]  # no scratch left behind
+
+
+def test_creating_twice_is_safe_and_keeps_the_first_copy(tmp_path, spec):
+    first = RunDir.create(tmp_path, spec)
+    stamp = (first.path / DECK_NAME).stat().st_mtime_ns
+    second = RunDir.create(tmp_path, spec)
+    assert second == first
+    assert (first.path / DECK_NAME).stat().st_mtime_ns == stamp
+
+
+@pytest.mark.parametrize("name", [SPEC_NAME, DECK_NAME, "cylinder.stl"])
+def test_a_changed_input_is_an_error_on_open(tmp_path, spec, name):
+    run = RunDir.create(tmp_path, spec)
+    path = run.path / name
+    path.write_text(path.read_text().replace("0.2", "0.25", 1) + "\n")
+    with pytest.raises(RunDirError, match=re.escape(name) if name != SPEC_NAME else "hashes to"):
+        RunDir.open(run.path)
+
+
+def test_a_directory_under_another_name_is_an_error(tmp_path, spec):
+    run = RunDir.create(tmp_path, spec)
+    moved = run.path.rename(tmp_path / ("0" * 64))
+    with pytest.raises(RunDirError, match="not to the directory's name"):
+        RunDir.open(moved)
+
+
+def test_a_directory_without_inputs_is_an_error(tmp_path, spec):
+    (tmp_path / spec.run_id).mkdir()
+    with pytest.raises(RunDirError, match=r"spec\.json is missing"):
+        RunDir.open(tmp_path / spec.run_id)
+
+
+def test_an_experiment_changed_without_a_new_version_is_caught(tmp_path, spec, monkeypatch):
+    RunDir.create(tmp_path, spec)
+    experiment = get_experiment(spec.experiment)
+    original = experiment.scene
+
+    def scene(spec, dt):
+        changed = original(spec, dt)
+        changed.variables["lift_speed"] *= 2
+        return changed
+
+    monkeypatch.setattr(experiment, "scene", scene)
+    with pytest.raises(RunDirError, match="changed without a new version"):
+        RunDir.create(tmp_path, spec)
+
+
+def test_clearing_results_keeps_exactly_the_inputs(tmp_path, spec):
+    run = RunDir.create(tmp_path, spec)
+    (run.path / RESULT_NAME).write_text("{}")
+    (run.path / "log.liggghts").write_text("log")
+    (run.path / "post").mkdir()
+    (run.path / "post" / "dump1000.liggghts").write_text("frame")
+    run.clear_results()
+    assert {p.name for p in run.path.iterdir()} == run.inputs()
+    RunDir.open(run.path)
+
+
+@pytest.mark.parametrize(("keep", "left"), [("final", set()), ("all", {"frame.dump", "a.vtk"})])
+def test_only_the_final_frame_is_kept_unless_all_are_asked_for(tmp_path, spec, keep, left):
+    run = RunDir.create(tmp_path, spec)
+    for name in (FINAL_DUMP, "frame.dump", "a.vtk", "log.liggghts", RESULT_NAME):
+        (run.path / name).write_text("x" * 10)
+    freed = run.prune_dumps(keep)
+    names = {p.name for p in run.path.iterdir()} - run.inputs()
+    assert names == {FINAL_DUMP, "log.liggghts", RESULT_NAME} | left
+    assert freed == (0 if keep == "all" else 20)
+    RunDir.open(run.path)
+
+
+def test_an_engine_left_running_in_the_directory_is_found_and_stopped(tmp_path, spec):
+    run = RunDir.create(tmp_path, spec)
+    # a stand-in engine: blocks on stdin with "-in deck.in" on its command line
+    engine = subprocess.Popen(
+        [sys.executable, "-c", "import sys; sys.stdin.read()", "-in", DECK_NAME],
+        cwd=run.path,
+        stdin=subprocess.PIPE,
+    )
+    bystander = subprocess.Popen(
+        [sys.executable, "-c", "import sys; sys.stdin.read()"], cwd=run.path, stdin=subprocess.PIPE
+    )
+    try:
+        assert run.engine_processes() == [engine.pid]
+        assert run.stop_engines(grace_s=10) == [engine.pid]
+        assert engine.wait(timeout=10) != 0
+        assert run.engine_processes() == []
+        assert bystander.poll() is None
+    finally:
+        for proc in (engine, bystander):
+            proc.kill()
+            proc.wait()
