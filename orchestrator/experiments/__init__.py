@@ -6,6 +6,7 @@ from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment
 from orchestrator.experiments.bulk_density import BulkDensity
 from orchestrator.experiments.drop_test import DropTest
+from orchestrator.experiments.inclined_wall import InclinedWall
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
 
 REGISTRY: dict[str, Experiment] = {
@@ -14,6 +15,7 @@ REGISTRY: dict[str, Experiment] = {
         LiftingCylinder(),
         BulkDensity(),
         DropTest(),
+        InclinedWall(),
     )
 }
 

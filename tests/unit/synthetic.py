@@ -120,3 +120,29 @@ def synthetic_outputs_drop_test(spec) -> dict[str, np.ndarray]:
     if spec.geometry.target == "wall":
         return impact_series(spec.contact.wall_restitution_value)
     return impact_series(spec.contact.restitution, gravity=0.0)
+
+
+def tilt_series(
+    onset_deg: float,
+    *,
+    rate_deg_s: float = 5.0,
+    sample_deg: float = 0.05,
+    creep: float = 1e-7,
+    gravity: float = 9.81,
+    end_deg: float | None = None,
+) -> dict[str, np.ndarray]:
+    """Displacement of a body on a plane tilted at ``rate_deg_s`` that slides from
+    ``onset_deg`` on (``g (theta - theta_c)^3 / (6 omega^2 cos theta_c)``), with an
+    elastic creep that grows to ``creep`` m at the onset."""
+    end = onset_deg + 3.0 if end_deg is None else end_deg
+    tilt = np.arange(0.0, end, sample_deg)
+    omega = np.radians(rate_deg_s)
+    excess = np.radians(np.clip(tilt - onset_deg, 0.0, None))
+    slide = gravity * excess**3 / (6 * omega**2 * np.cos(np.radians(onset_deg)))
+    displacement = creep * np.minimum(tilt / onset_deg, 1.0) + slide
+    velocity = np.gradient(displacement, tilt / rate_deg_s)
+    return {"tilt": tilt, "displacement": displacement, "velocity": velocity}
+
+
+def synthetic_outputs_inclined_wall(spec) -> dict[str, np.ndarray]:
+    return tilt_series(np.degrees(np.arctan(spec.contact.wall_sliding_friction)))
