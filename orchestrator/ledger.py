@@ -154,7 +154,7 @@ class Ledger:
                         r.id,
                         r.experiment,
                         r.label,
-                        json.dumps(r.parameters, sort_keys=True),
+                        json.dumps(r.parameters),  # in design order, for tables
                         r.seed,
                         stamp,
                         r.run_dir,
@@ -192,7 +192,7 @@ class Ledger:
                 "loop_time_s = ?, wall_time_s = ?, host = ?, finished_at = ?",
                 (
                     end.status,
-                    json.dumps(end.measures, sort_keys=True, default=float),
+                    json.dumps(end.measures, default=float),
                     end.failure_kind,
                     end.failure_reason,
                     end.loop_time_s,

@@ -8,11 +8,13 @@ from orchestrator.experiments.bulk_density import BulkDensity
 from orchestrator.experiments.drop_test import DropTest
 from orchestrator.experiments.inclined_wall import InclinedWall
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
+from orchestrator.experiments.rotating_drum import RotatingDrum
 
 REGISTRY: dict[str, Experiment] = {
     e.kind: e
     for e in (
         LiftingCylinder(),
+        RotatingDrum(),
         BulkDensity(),
         DropTest(),
         InclinedWall(),

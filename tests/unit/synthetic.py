@@ -146,3 +146,52 @@ def tilt_series(
 
 def synthetic_outputs_inclined_wall(spec) -> dict[str, np.ndarray]:
     return tilt_series(np.degrees(np.arctan(spec.contact.wall_sliding_friction)))
+
+
+def drum_bed(
+    angle_deg: float,
+    *,
+    drum_radius: float = 0.04,
+    length: float = 0.035,
+    radius: float = 0.0025,
+    level: float = -0.3,
+    points: int = 20000,
+    seed: int = 7,
+) -> ParticleFrame:
+    """A bed in a drum (axis y, centre at the origin) whose free surface is a straight
+    chord tilted by ``angle_deg``, rising towards -x, ``level`` drum radii from the centre.
+    Particle tops reach the chord but never cross it or the drum wall."""
+    rng = np.random.default_rng(seed)
+    inner = drum_radius - radius
+    rho = inner * np.sqrt(rng.random(points))
+    theta = 2 * np.pi * rng.random(points)
+    x, z = rho * np.cos(theta), rho * np.sin(theta)
+    tilt = np.radians(angle_deg)
+    # height above the chord, measured perpendicular to it
+    normal = x * np.sin(tilt) + z * np.cos(tilt)
+    keep = normal + radius * np.cos(tilt) <= level * drum_radius
+    y = rng.uniform(-length / 2 + radius, length / 2 - radius, points)
+    positions = np.column_stack([x[keep], y[keep], z[keep]])
+    mass = 4.0 / 3.0 * np.pi * radius**3 * 2500.0
+    return ParticleFrame.from_arrays(positions, radius, masses=np.full(len(positions), mass))
+
+
+def synthetic_outputs_rotating_drum(spec) -> dict:
+    """Six frames of a bed at 35 deg in the spec's drum, and a constant particle count."""
+    from orchestrator.experiments.rotating_drum import drum_dimensions
+
+    dims = drum_dimensions(spec)
+    frames = [
+        drum_bed(
+            35.0,
+            drum_radius=dims.radius,
+            length=dims.length,
+            radius=spec.material.max_radius,
+            seed=seed,
+        )
+        for seed in range(6)
+    ]
+    n = len(frames[-1])
+    time = np.linspace(0.0, 1.0, 11)
+    counts = {"time": time, "atoms": np.full(11, n), "inside": np.full(11, n)}
+    return {"frames": frames, "counts": counts}
