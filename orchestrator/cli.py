@@ -282,10 +282,10 @@ def _sweep_bar():
         if bar is None:
             bar = tqdm(total=p.todo, desc="sweep", unit="run", file=sys.stderr, dynamic_ncols=True)
         bar.n = p.finished
-        bar.set_postfix_str(
-            f"done={p.done} failed={p.failed} running={p.running} cached={p.cached}",
-            refresh=True,
-        )
+        shown = f"done={p.done} failed={p.failed} running={p.running} cached={p.cached}"
+        if p.interrupted:
+            shown += f" interrupted={p.interrupted}"
+        bar.set_postfix_str(shown, refresh=True)
 
     def close() -> None:
         if bar is not None:
