@@ -130,6 +130,10 @@ class Calibrator:
         return unit, np.array(means), np.array(stds)
 
     def surfaces(self) -> dict[str, Surface]:
+        """One fitted surface per targeted measure, refitted only after a new tell."""
+        cached = getattr(self, "_surfaces", None)
+        if cached is not None and cached[0] == len(self.observations):
+            return cached[1]
         surfaces = {}
         for name in self.targets:
             unit, mean, _ = self.measure_table(name)
@@ -138,6 +142,7 @@ class Calibrator:
                     f"{name}: only {len(mean)} complete run(s); a surface needs at least 2"
                 )
             surfaces[name] = Surface(unit, mean, seed=self.seed)
+        self._surfaces = (len(self.observations), surfaces)
         return surfaces
 
     def spread(self) -> dict[str, float]:

@@ -18,7 +18,7 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 class Surface:
     """A fitted surface: ``predict(unit_points) -> (mean, std)`` in the measure's units."""
 
-    def __init__(self, x_unit: np.ndarray, y: np.ndarray, *, seed: int = 0, restarts: int = 4):
+    def __init__(self, x_unit: np.ndarray, y: np.ndarray, *, seed: int = 0, restarts: int = 2):
         x_unit = np.atleast_2d(np.asarray(x_unit, dtype=float))
         y = np.asarray(y, dtype=float)
         if len(y) < 2:
@@ -45,3 +45,15 @@ class Surface:
         """The fitted white-noise standard deviation, in the measure's units."""
         level = self.model.kernel_.k2.noise_level
         return float(np.sqrt(level) * self.scale_)
+
+
+def believed(surface: Surface, x_unit: np.ndarray, y: np.ndarray) -> Surface:
+    """The surface conditioned on extra points with its hyperparameters kept fixed (the
+    "kriging believer" of a batch: the posterior shrinks where a proposal already is)."""
+    clone = Surface.__new__(Surface)
+    clone.mean_, clone.scale_ = surface.mean_, surface.scale_
+    model = GaussianProcessRegressor(kernel=surface.model.kernel_, optimizer=None)
+    x_all = np.vstack([surface.model.X_train_, np.atleast_2d(x_unit)])
+    y_all = np.concatenate([surface.model.y_train_, (np.asarray(y) - clone.mean_) / clone.scale_])
+    clone.model = model.fit(x_all, y_all)
+    return clone
