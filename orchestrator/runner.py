@@ -74,6 +74,19 @@ def contact_parameters(spec: RunSpec) -> dict[str, float]:
     return values
 
 
+def unfinished_result(spec: RunSpec, run_dir: Path) -> RunResult:
+    """The result of ``spec`` before anything succeeded: failed, with no kind yet."""
+    return RunResult(
+        run_id=spec.run_id,
+        experiment=spec.experiment,
+        label=spec.label,
+        parameters=contact_parameters(spec),
+        seed=spec.seed,
+        status="failed",
+        run_dir=str(run_dir),
+    )
+
+
 def execute(
     spec: RunSpec,
     run_dir: Path,
@@ -85,15 +98,7 @@ def execute(
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / SPEC_NAME).write_text(json.dumps(spec.canonical(), indent=2, sort_keys=True))
-    result = RunResult(
-        run_id=spec.run_id,
-        experiment=spec.experiment,
-        label=spec.label,
-        parameters=contact_parameters(spec),
-        seed=spec.seed,
-        status="failed",
-        run_dir=str(run_dir),
-    )
+    result = unfinished_result(spec, run_dir)
     rendered = render(spec, run_dir)
     result.warnings = list(rendered.warnings)
     for warning in rendered.warnings:

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 from orchestrator.engine import engine_version
 from orchestrator.errors import ConfigError, Error, ReadError, RunDirError
 from orchestrator.rundir import RunDir
-from orchestrator.runner import RunResult, contact_parameters, execute, write_result
+from orchestrator.runner import RunResult, execute, unfinished_result, write_result
 from orchestrator.runspec import RunSpec
 
 if TYPE_CHECKING:
@@ -70,16 +70,7 @@ def run_task(spec: RunSpec, run_dir: str, keep_dumps: str, stop: StopFlag | None
 
 
 def _failed(spec: RunSpec, path: Path, kind: str, reason: str) -> RunResult:
-    result = RunResult(
-        run_id=spec.run_id,
-        experiment=spec.experiment,
-        label=spec.label,
-        parameters=contact_parameters(spec),
-        seed=spec.seed,
-        status="failed",
-        failure_kind=kind,
-        failure_reason=reason,
-        run_dir=str(path),
-    )
+    result = unfinished_result(spec, path)
+    result.failure_kind, result.failure_reason = kind, reason
     write_result(path, result)
     return result
