@@ -5,6 +5,7 @@ from __future__ import annotations
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment
 from orchestrator.experiments.bulk_density import BulkDensity
+from orchestrator.experiments.confined_compression import ConfinedCompression
 from orchestrator.experiments.drop_test import DropTest
 from orchestrator.experiments.inclined_wall import InclinedWall
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
@@ -18,6 +19,7 @@ REGISTRY: dict[str, Experiment] = {
         BulkDensity(),
         DropTest(),
         InclinedWall(),
+        ConfinedCompression(),
     )
 }
 

@@ -148,6 +148,40 @@ def synthetic_outputs_inclined_wall(spec) -> dict[str, np.ndarray]:
     return tilt_series(np.degrees(np.arctan(spec.contact.wall_sliding_friction)))
 
 
+def compression_series(
+    loading_modulus: float,
+    unloading_modulus: float,
+    *,
+    peak_stress: float,
+    area: float,
+    bed_height: float,
+    samples: int = 200,
+) -> dict[str, np.ndarray]:
+    """A piston curve straight on both branches: loading at ``loading_modulus`` to
+    ``peak_stress``, unloading at ``unloading_modulus`` down to zero stress."""
+    peak_strain = peak_stress / loading_modulus
+    residual = peak_strain - peak_stress / unloading_modulus
+    up = np.linspace(0.0, peak_strain, samples)
+    down = np.linspace(peak_strain, residual, samples // 2)
+    strain = np.r_[up, down]
+    stress = np.r_[loading_modulus * up, peak_stress - unloading_modulus * (peak_strain - down)]
+    phase = np.r_[np.ones(len(up)), -np.ones(len(down))]
+    return {
+        "travel": strain * bed_height,
+        "force": stress * area,
+        "phase": phase,
+        "bed_height": np.full(len(strain), bed_height),
+    }
+
+
+def synthetic_outputs_confined_compression(spec) -> dict[str, np.ndarray]:
+    g = spec.geometry
+    radius = g.diameter_diameters * spec.material.max_radius
+    return compression_series(
+        2e5, 6e5, peak_stress=g.max_stress, area=np.pi * radius**2, bed_height=0.05
+    )
+
+
 def drum_bed(
     angle_deg: float,
     *,

@@ -1,0 +1,145 @@
+"""Confined uniaxial compression: bulk stiffness (chapter §1.4.4, Table 1.2).
+
+A cylinder standing on the floor is filled and the bed settles; a piston (a disk mesh)
+is put on the bed and pressed down at a constant slow speed until the mean stress under
+it reaches ``max_stress``, then pulled back at the same speed until it carries no load.
+The force on the piston and its travel are printed through both branches; the
+constrained modulus is the slope of stress against strain on each branch between
+``fit_from`` and ``fit_to`` of the peak stress. The unloading branch is stiffer than the
+loading one: loading also rearranges the packing, unloading only relaxes the contacts.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, ClassVar
+
+from pydantic import Field, model_validator
+
+from orchestrator.deck import GRAVITY, Scene, mean_particle_volume, steps
+from orchestrator.errors import ConfigError
+from orchestrator.experiments.base import (
+    Experiment,
+    Geometry,
+    free_fall_time,
+    particles_across_warning,
+)
+from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
+from orchestrator.io import read_series
+from orchestrator.measures.compression import compression_curve
+from orchestrator.rigs import annulus, open_cylinder, stl_text
+
+CYLINDER_FILE = "cylinder.stl"
+PISTON_FILE = "piston.stl"
+SERIES_FILE = "compression.txt"
+
+
+class ConfinedCompressionGeometry(Geometry):
+    diameter_diameters: float = Field(
+        12.0, ge=4.0, le=100.0, description="cylinder inner diameter / particle diameter"
+    )
+    fill_aspect: float = Field(1.0, gt=0.2, le=3.0, description="settled bed height / diameter")
+    max_stress: float = Field(10.0e3, gt=0, description="Pa, peak mean stress under the piston")
+    piston_speed: float = Field(0.01, gt=0, le=0.5, description="m/s, loading and unloading")
+    max_strain: float = Field(0.3, gt=0, lt=0.8, description="loading stops here at the latest")
+    fit_from: float = Field(0.3, ge=0.0, lt=1.0, description="of the peak stress")
+    fit_to: float = Field(0.9, gt=0.0, le=1.0, description="of the peak stress")
+    samples_per_mm: float = Field(50.0, gt=0, description="force samples per mm of travel")
+
+    @model_validator(mode="after")
+    def _window(self) -> ConfinedCompressionGeometry:
+        if self.fit_from >= self.fit_to:
+            raise ConfigError(
+                f"geometry.fit_from < fit_to must hold, got fit_from={self.fit_from:g}, "
+                f"fit_to={self.fit_to:g}",
+                field="geometry.fit_from",
+            )
+        return self
+
+
+class ConfinedCompression(Experiment):
+    kind = "confined_compression"
+    version = 1
+    template = "confined_compression.in.j2"
+    Geometry = ConfinedCompressionGeometry
+    measures: ClassVar[dict[str, str]] = {
+        "bulk_stiffness_loading_pa": "Pa",
+        "bulk_stiffness_unloading_pa": "Pa",
+        "max_strain": "1",
+        "max_stress_pa": "Pa",
+        "residual_strain": "1",
+        "bed_height_m": "m",
+    }
+
+    def scene(self, spec, dt: float) -> Scene:
+        g: ConfinedCompressionGeometry = spec.geometry
+        r_max = spec.material.max_radius
+        diameter = g.diameter_diameters * 2.0 * r_max
+        radius = diameter / 2.0
+        bed_height = g.fill_aspect * diameter
+        solid_volume = math.pi * radius**2 * bed_height * BED_PACKING
+        particles = math.ceil(solid_volume / mean_particle_volume(spec.material))
+        fill_radius = radius - 1.05 * r_max
+        insert_zlo = 1.05 * r_max
+        insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
+        cylinder_height = insert_zhi + 2.0 * r_max
+        area = math.pi * radius**2
+        travel_cap = g.max_strain * bed_height
+        sample_steps = steps(1e-3 / g.samples_per_mm / g.piston_speed, dt)
+        check_steps = sample_steps
+        warnings = [
+            w
+            for w in (
+                particles_across_warning("diameter", diameter, 2.0 * r_max),
+                particles_across_warning("bed height", bed_height, 2.0 * r_max),
+            )
+            if w
+        ]
+        fill_time = 2.0 * free_fall_time(insert_zhi) + 0.05
+        outer = radius + 2.0 * r_max
+        variables: dict[str, Any] = {
+            "box": [-outer, outer, -outer, outer, -2.0 * r_max, cylinder_height + 4.0 * r_max],
+            "skin": r_max,
+            "cylinder_file": CYLINDER_FILE,
+            "piston_file": PISTON_FILE,
+            "series_file": SERIES_FILE,
+            "fill_radius": fill_radius,
+            "insert_zlo": insert_zlo,
+            "insert_zhi": insert_zhi,
+            "particles": particles,
+            "fill_min_steps": steps(fill_time, dt),
+            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * cylinder_height) + 1.0,
+            "piston_clearance": 0.1 * r_max,
+            "piston_speed": g.piston_speed,
+            "piston_area": area,
+            "max_stress": g.max_stress,
+            "sample_steps": sample_steps,
+            "check_steps": check_steps,
+            "load_checks": math.ceil(steps(travel_cap / g.piston_speed, dt) / check_steps),
+            "unload_checks": math.ceil(steps(travel_cap / g.piston_speed, dt) / check_steps),
+            "unloaded_stress": 0.01 * g.max_stress,
+        }
+        files = {
+            CYLINDER_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder"),
+            # The piston clears the wall by a tenth of a radius: no particle fits past it.
+            PISTON_FILE: stl_text(annulus(0.0, radius - 0.1 * r_max, 0.0), "piston"),
+        }
+        return Scene(variables=variables, files=files, warnings=warnings)
+
+    def read(self, run_dir: Path) -> dict[str, Any]:
+        return read_series(Path(run_dir) / SERIES_FILE)
+
+    def evaluate(self, outputs: dict[str, Any], spec) -> dict[str, Any]:
+        g: ConfinedCompressionGeometry = spec.geometry
+        radius = g.diameter_diameters * spec.material.max_radius
+        curve = compression_curve(
+            outputs["travel"],
+            outputs["force"],
+            outputs["phase"],
+            area=math.pi * radius**2,
+            bed_height=float(outputs["bed_height"][0]),
+            fit_from=g.fit_from,
+            fit_to=g.fit_to,
+        )
+        return curve.as_measures()
