@@ -115,6 +115,8 @@ def contact_context(material: Material, contact: Contact) -> dict[str, Any]:
         "rolling_stiffness": contact.rolling_stiffness,
         "normal_model": contact.normal_model,
         "rolling_model": contact.rolling_model,
+        "cohesion_model": contact.cohesion_model,
+        "cohesion_energy_density": pair_matrix(contact.cohesion_energy_density, 0.0),
         "liggghts_names": {name: p.liggghts for name, p in PARAMETERS.items()},
     }
 

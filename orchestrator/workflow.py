@@ -101,6 +101,10 @@ class Contact(Strict):
     wall_restitution: float | None = Field(None, gt=0, le=1, description="default: restitution")
     rolling_viscous_damping: float = Field(0.3, ge=0, description="epsd and epsd3 only")
     rolling_stiffness: float = Field(2.25, gt=0, description="epsd3 prefactor")
+    cohesion_model: Literal["none", "sjkr"] = Field(
+        "none", description="sjkr: simplified JKR, particle-particle only"
+    )
+    cohesion_energy_density: float = Field(0.0, ge=0, description="J/m3, sjkr only")
 
     @property
     def wall_restitution_value(self) -> float:
