@@ -1,7 +1,8 @@
 """Run directories: ``OUT/runs/<run id>/``, named by the hash of their inputs.
 
 A run directory holds its immutable inputs (``spec.json``, the rendered deck, the rig
-meshes, and ``inputs.json``, the sha256 of each) apart from its results (``result.json``,
+meshes, ``render.json`` with the time step and warnings, and ``inputs.json``, the
+sha256 of each) apart from its results (``result.json``,
 the engine log and streams, the retained dumps), which a re-run clears. Creating one is
 atomic (written aside, then renamed) and safe to do twice; opening one checks that
 ``spec.json`` still hashes to the directory's name and that no input file changed.
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from orchestrator.deck import DECK_NAME, FINAL_DUMP, render
+from orchestrator.deck import DECK_NAME, FINAL_DUMP, RenderedDeck, render
 from orchestrator.engine import LOG_NAME, STDERR_NAME, STDOUT_NAME
 from orchestrator.errors import RunDirError
 from orchestrator.runner import RESULT_NAME, SPEC_NAME
@@ -36,6 +37,8 @@ log = logging.getLogger(__name__)
 
 RUNS_DIR = "runs"
 INPUTS_NAME = "inputs.json"
+#: What rendering found besides the files: the time step and the scene's warnings.
+RENDER_NAME = "render.json"
 #: Frames of particle data; all but the final frame go unless ``keep_dumps: all``.
 DUMP_SUFFIXES = (".dump", ".vtk", ".vtu", ".vtp", ".liggghts")
 
@@ -71,7 +74,9 @@ class RunDir:
         try:
             scratch.mkdir()
             (scratch / SPEC_NAME).write_text(spec_text(spec))
-            render(spec, scratch)
+            rendered = render(spec, scratch)
+            facts = {"timestep": rendered.timestep, "warnings": rendered.warnings}
+            (scratch / RENDER_NAME).write_text(json.dumps(facts, indent=2))
             manifest = {p.name: _sha256(p) for p in sorted(scratch.iterdir())}
             (scratch / INPUTS_NAME).write_text(json.dumps(manifest, indent=2, sort_keys=True))
             if not target.exists():
@@ -130,6 +135,11 @@ class RunDir:
     def manifest(self) -> dict[str, str]:
         """Input file name -> sha256, as recorded when the directory was made."""
         return json.loads((self.path / INPUTS_NAME).read_text())
+
+    def prepared(self) -> RenderedDeck:
+        """The stored deck as the runner takes it, so that a worker never renders again."""
+        facts = json.loads((self.path / RENDER_NAME).read_text())
+        return RenderedDeck(self.path, self.path / DECK_NAME, facts["timestep"], facts["warnings"])
 
     def inputs(self) -> set[str]:
         return set(self.manifest()) | {INPUTS_NAME}

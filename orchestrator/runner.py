@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from orchestrator.deck import render
+from orchestrator.deck import RenderedDeck, render
 from orchestrator.engine import Progress, run_engine
 from orchestrator.errors import Error, SimulationError
 from orchestrator.experiments import get_experiment
@@ -93,13 +93,19 @@ def execute(
     *,
     on_progress: Progress | None = None,
     stop: threading.Event | None = None,
+    prepared: RenderedDeck | None = None,
 ) -> RunResult:
-    """Run ``spec`` in ``run_dir``; an engine failure becomes a failed result, not a raise."""
+    """Run ``spec`` in ``run_dir``; an engine failure becomes a failed result, not a raise.
+
+    ``prepared``: the deck already rendered into ``run_dir`` (a sweep's immutable inputs),
+    run as it is instead of being rendered again.
+    """
     run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / SPEC_NAME).write_text(json.dumps(spec.canonical(), indent=2, sort_keys=True))
     result = unfinished_result(spec, run_dir)
-    rendered = render(spec, run_dir)
+    if prepared is None:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / SPEC_NAME).write_text(json.dumps(spec.canonical(), indent=2, sort_keys=True))
+    rendered = prepared or render(spec, run_dir)
     result.warnings = list(rendered.warnings)
     for warning in rendered.warnings:
         log.warning("%s: %s", spec.label, warning)

@@ -1,6 +1,7 @@
 """What a worker does with one run of a sweep, wherever it runs (thread, process, Dask).
 
-It executes the run in its prepared directory, prunes dumps, and returns an Outcome to
+It executes the run's stored deck (never rendering again, so a template edited during
+a sweep cannot change a run behind its id), prunes dumps, and returns an Outcome to
 the launcher. It never touches the ledger, so a cluster needs no shared database.
 Every failure comes back as a failed result with a kind; nothing raises.
 """
@@ -57,8 +58,9 @@ def run_task(spec: RunSpec, run_dir: str, keep_dumps: str, stop: StopFlag | None
         )
     else:
         try:
-            result = execute(spec, path, stop=stop)
-            RunDir.open(path)  # the runner rendered the inputs again: still the same?
+            run = RunDir.open(path)
+            result = execute(spec, path, stop=stop, prepared=run.prepared())
+            RunDir.open(path)  # the inputs are still those the run id names
         except Error as exc:
             kind = next(k for cls, k in ERROR_KINDS if isinstance(exc, cls))
             result = _failed(spec, path, kind, str(exc))

@@ -122,3 +122,32 @@ def test_an_engine_left_running_in_the_directory_is_found_and_stopped(tmp_path, 
         for proc in (engine, bystander):
             proc.kill()
             proc.wait()
+
+
+def test_a_worker_runs_the_stored_deck_and_never_renders_again(tmp_path, spec, monkeypatch):
+    import orchestrator.runner as runner
+    from orchestrator.errors import SimulationError
+    from orchestrator.task import run_task
+
+    run = RunDir.create(tmp_path, spec)
+    assert run.prepared().deck == run.path / DECK_NAME
+    assert run.prepared().warnings == json.loads((run.path / "render.json").read_text())["warnings"]
+    ran = []
+
+    def no_render(*args, **kwargs):
+        raise AssertionError("rendered again")
+
+    def engine(deck, config, **kwargs):
+        ran.append(deck)
+        raise SimulationError("engine_error", "ERROR: stand-in engine")
+
+    monkeypatch.setattr(runner, "render", no_render)
+    monkeypatch.setattr(runner, "run_engine", engine)
+    outcome = run_task(spec, str(run.path), "final", None)
+    assert ran == [run.path / DECK_NAME]
+    assert (outcome.result.failure_kind, outcome.result.failure_reason) == (
+        "engine_error",
+        "ERROR: stand-in engine",
+    )
+    assert json.loads((run.path / RESULT_NAME).read_text())["failure_kind"] == "engine_error"
+    RunDir.open(run.path)  # the inputs are untouched

@@ -320,3 +320,16 @@ def test_a_process_pool_gives_the_same_ledger_as_threads(tmp_path, monkeypatch):
     assert threads.ok and processes.ok
     a, b = results_frame(tmp_path / "t"), results_frame(tmp_path / "p")
     assert list(a["run_id"]) == list(b["run_id"]) and list(a["aor_deg"]) == list(b["aor_deg"])
+
+
+def test_a_sweep_goes_through_a_running_dask_scheduler_given_its_address(tmp_path, monkeypatch):
+    from distributed import LocalCluster
+
+    monkeypatch.setattr(sweep_module, "run_task", pooled_task)
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0"
+    ) as cluster:
+        report = run_sweep(workflow_data(), out=tmp_path / "d", scheduler=cluster.scheduler_address)
+    assert report.ok and report.counts["complete"] == 4
+    frame = results_frame(tmp_path / "d")
+    assert sorted(frame["aor_deg"]) == sorted(21.0 + 10.0 * frame["rolling_friction"])
