@@ -257,6 +257,94 @@ def results(out: Path, fmt: str, aggregate: bool, output: Path | None) -> None:
     click.echo(str(rendered), nl=isinstance(rendered, Path) or not str(rendered).endswith("\n"))
 
 
+# --- calibration -------------------------------------------------------------------------
+
+
+@cli.command()
+@workflow_arg
+@set_opt
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Runs at a time.")
+@click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default=None)
+@click.option("--scheduler", metavar="ADDRESS", default=None, help="A running Dask scheduler.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@format_opt
+def calibrate(workflow, overrides, workers, executor_kind, scheduler, out, fmt):
+    """Calibrate the free parameters of WORKFLOW against its targets (resumes OUT).
+
+    Writes OUT/calibration/calibration.json and the contour figures; exits 130 when stopped.
+    """
+    from orchestrator.campaign import calibrate as run_calibration
+
+    update, close = _rounds_bar()
+    try:
+        calibration = run_calibration(
+            workflow,
+            list(overrides),
+            out=out,
+            executor=executor_kind,
+            workers=workers,
+            scheduler=scheduler,
+            on_progress=update,
+            handle_signals=True,
+        )
+    finally:
+        close()
+    _show_calibration(calibration, fmt)
+    if calibration.stopped:
+        raise SystemExit(130)
+
+
+@cli.command()
+@out_arg
+@format_opt
+def analyse(out: Path, fmt: str) -> None:
+    """Redo the calibration analysis of OUT from its ledger, running nothing."""
+    from orchestrator.campaign import analyse as run_analysis
+
+    _show_calibration(run_analysis(out), fmt)
+
+
+def _show_calibration(calibration, fmt: str) -> None:
+    data = calibration.to_json()
+    if fmt == "json":
+        click.echo(json.dumps(data, indent=2, default=float))
+        return
+    lines = [
+        f"verdict: {data['verdict']}  ({data['runs']} runs, {data['failed_runs']} failed; "
+        f"{data['stop_reason']})",
+        "parameters:",
+    ]
+    for name, value in data["parameters"].items():
+        low, high = data["feasible_extent"].get(name, (None, None))
+        extent = f"   feasible {low:.4g} .. {high:.4g}" if low is not None else ""
+        lines.append(f"  {name:<22} {value:.4g}{extent}")
+    lines.append("predicted:")
+    targets = calibration.calibrator.targets
+    for name, value in data["predicted"].items():
+        t = targets[name]
+        verdict = "inside" if abs(value - t.value) <= t.error else "outside"
+        lines.append(f"  {name:<22} {value:.4g}   target {t.value:g} +- {t.error:g}: {verdict}")
+    if data["advice"]:
+        lines.append(f"advice: {data['advice']}")
+    lines.append(f"report: {calibration.out_dir / 'calibration'}")
+    click.echo("\n".join(lines))
+
+
+def _rounds_bar():
+    """One tqdm bar per round of a calibration (each round is a small sweep)."""
+    update_round, close_round = _sweep_bar()
+    current = {"progress": None, "close": close_round, "update": update_round}
+
+    def update(p) -> None:
+        if current["progress"] is not p:
+            current["close"]()
+            current["update"], current["close"] = _sweep_bar()
+            current["progress"] = p
+        current["update"](p)
+
+    return update, lambda: current["close"]()
+
+
 def _status_text(data: dict) -> str:
     counts = ", ".join(f"{n} {status}" for status, n in data["counts"].items() if n)
     lines = [f"{data['out_dir']}: {counts or 'no runs'}"]

@@ -67,6 +67,7 @@ class SweepReport:
     counts: dict[str, int]  # ledger status counts over this design's runs
     failures: list[dict[str, Any]] = field(default_factory=list)
     stopped: bool = False
+    rows: list[dict[str, Any]] = field(default_factory=list)  # ledger rows of these runs
 
     @property
     def ok(self) -> bool:
@@ -88,12 +89,19 @@ class SweepReport:
 # --- planning ----------------------------------------------------------------------------
 
 
-def plan(workflow: Workflow) -> list[RunSpec]:
-    """Every run of the workflow's design: parameter set x experiment x repeat seed."""
+def plan(
+    workflow: Workflow,
+    points: list[dict[str, float]] | None = None,
+    repeats: int | None = None,
+) -> list[RunSpec]:
+    """Every run of the workflow's design (or of ``points``, the parameter sets a
+    calibrator asks for): parameter set x experiment x repeat seed."""
     design = workflow.design
-    repeats = design.repeats if design is not None else 1
+    if repeats is None:
+        repeats = design.repeats if design is not None and points is None else 1
+    sets = points if points is not None else parameter_sets(design, workflow.parameters)
     specs: dict[str, RunSpec] = {}
-    for values in parameter_sets(design, workflow.parameters):
+    for values in sets:
         for config in workflow.experiments:
             for seed in repeat_seeds(config.seed, repeats):
                 (spec,) = build_specs(workflow, values, experiments=[config.label], seed=seed)
@@ -148,11 +156,14 @@ def run_sweep(
     stop: threading.Event | None = None,
     on_progress: Callable[[Progress], None] | None = None,
     handle_signals: bool = False,
+    points: list[dict[str, float]] | None = None,
+    repeats: int | None = None,
 ) -> SweepReport:
     """Run (or resume) the sweep of a workflow into ``out`` and report how it ended.
 
     ``stop`` ends the sweep cleanly when set; ``handle_signals`` sets it on SIGINT and
-    SIGTERM (the command line does this; it needs the main thread).
+    SIGTERM (the command line does this; it needs the main thread). ``points`` replaces
+    the workflow's design with explicit parameter sets, each run ``repeats`` times.
     """
     workflow = load_workflow(source, overrides)
     config = executor_config(workflow, executor, workers, scheduler)
@@ -160,7 +171,7 @@ def run_sweep(
     stop = stop or threading.Event()
     signals = stop_on_signals(stop) if handle_signals else contextlib.nullcontext()
     with signals, _exclusive(out_dir), Ledger.of(out_dir) as ledger:
-        specs = plan(workflow)
+        specs = plan(workflow, points, repeats)
         runs, refused = _prepare(specs, out_dir / RUNS_DIR)
         ledger.add(_new_run(spec) for spec in specs)
         skip = {"complete", "failed"} if not retry_failed else {"complete"}
@@ -193,7 +204,7 @@ def run_sweep(
     for row in rows:
         counts[row["status"]] += 1
     failures = [failure_summary(row) for row in rows if row["status"] == "failed"]
-    return SweepReport(out_dir, progress, counts, failures, stopped=launcher.stopped)
+    return SweepReport(out_dir, progress, counts, failures, stopped=launcher.stopped, rows=rows)
 
 
 def _prepare(specs: list[RunSpec], root: Path) -> tuple[dict[str, RunDir], dict[str, str]]:

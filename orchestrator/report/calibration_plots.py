@@ -83,7 +83,7 @@ def _figure(cal: Calibrator, result: Result, surfaces, best_unit, i, j, units):
         blocked=cal.blocked(),
     )
     measures = list(cal.targets)
-    panels = len(measures) + 2
+    panels = len(measures) + (2 if j is not None else 1)
     cols = 2 if panels == 4 else min(panels, 3)
     rows = -(-panels // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.4 * rows), squeeze=False)
@@ -91,7 +91,8 @@ def _figure(cal: Calibrator, result: Result, surfaces, best_unit, i, j, units):
     for ax in flat[panels:]:
         ax.set_visible(False)
     if j is None:
-        raise NotImplementedError("one free parameter: plot the measure against it instead")
+        _one_parameter(fig, flat, cal, result, grid[0], bands, measures, units)
+        return fig
     gu, gv = grid
     shape = gu.shape
     x = space.low[i] + gu * space.span[i]
@@ -197,3 +198,58 @@ def _decorate(ax, space, i, j, observed, best):
     ax.set_ylabel(axis_label(space.names[j]))
     ax.set_xlim(space.low[i], space.high[i])
     ax.set_ylim(space.low[j], space.high[j])
+
+
+def _one_parameter(fig, axes, cal, result, u, bands, measures, units):
+    """One free parameter: each measure against it with its band; the cumulative error."""
+    space = cal.space
+    name = space.names[0]
+    x = space.low[0] + u * space.span[0]
+    best = result.analysis.best[name]
+    surfaces = cal.surfaces()
+    for ax, measure in zip(axes, measures, strict=False):
+        target = cal.targets[measure]
+        mean, std = surfaces[measure].predict(u[:, None])
+        ax.fill_between(
+            x, mean - 2 * std, mean + 2 * std, color="tab:blue", alpha=0.2, label="surface ± 2σ"
+        )
+        ax.plot(x, mean, color="tab:blue", label="surface")
+        ax.axhspan(
+            target.value - target.error,
+            target.value + target.error,
+            color="grey",
+            alpha=0.3,
+            label="target band",
+        )
+        ax.axhline(target.value, color="black", lw=1)
+        for obs in cal.observations:
+            if obs.ok:
+                ax.plot(obs.params[name], obs.measures[measure], "k.", ms=7)
+            else:
+                ax.axvline(obs.params[name], color="red", ls=":", lw=1)
+        ax.set_title(f"{measure}: target {target.value:g} ± {target.error:g}")
+        ax.set_ylabel(f"{measure} [{units.get(measure, '')}]".replace(" []", ""))
+        ax.legend(fontsize=8)
+    ax = axes[len(measures)]
+    ax.semilogy(x, bands.cumulative + 1e-3, color="tab:purple")
+    ax.set_title(f"cumulative error Σ((y−t)/e)²: {result.verdict}")
+    for ax in axes[: len(measures) + 1]:
+        if bands.feasible.any():
+            ax.fill_between(
+                x,
+                0,
+                1,
+                where=bands.feasible,
+                color="black",
+                alpha=0.15,
+                transform=ax.get_xaxis_transform(),
+                label="inside every band",
+            )
+        ax.axvline(best, color="red", lw=1.5)
+        ax.set_xlabel(axis_label(name))
+        ax.set_xlim(space.low[0], space.high[0])
+    fig.suptitle(
+        f"{result.method} calibration: {result.verdict}, {result.runs} runs "
+        f"({result.failed} failed)"
+    )
+    fig.tight_layout()

@@ -1,0 +1,321 @@
+"""``demcal calibrate``: a calibrator's ask/tell loop driven through the sweep and ledger.
+
+Each round the calibrator asks for parameter sets; every set runs every experiment of
+the workflow (``repeats`` seeds each) through ``sweep.run_sweep``, so the ledger caches
+runs and a calibration that crashed resumes for free: calibrators ask deterministically,
+so a restarted loop asks the same sets and finds them complete. The measures of one
+parameter set and seed, merged over the experiments, are told to the calibrator; a run
+that failed is told as a failure of its kind. ``analyse`` replays the same loop from the
+ledger alone, running nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from orchestrator.calibrate import GSMC, Factorial, Space
+from orchestrator.calibrate.base import FLOW_MEASURE, Calibrator, Result
+from orchestrator.design import repeat_seeds
+from orchestrator.errors import ConfigError
+from orchestrator.experiments import get_experiment
+from orchestrator.ledger import Ledger
+from orchestrator.runspec import build_specs
+from orchestrator.sweep import executor_config, run_sweep
+from orchestrator.workflow import Target, Workflow, load_workflow
+
+log = logging.getLogger(__name__)
+
+CALIBRATION_DIR = "calibration"
+WORKFLOW_COPY = "workflow.json"
+RESULT_NAME = "calibration.json"
+
+#: points -> {run_id: ledger row}, for the runs of those points (or None: cannot evaluate)
+Evaluate = Callable[[list[dict[str, float]]], dict[str, dict] | None]
+
+
+@dataclass
+class Calibration:
+    result: Result
+    calibrator: Calibrator
+    out_dir: Path
+    files: list[Path]
+    wall_time_s: float
+    stopped: bool = False
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            **self.result.to_json(),
+            "out_dir": str(self.out_dir),
+            "files": [str(p) for p in self.files],
+            "wall_time_s": self.wall_time_s,
+            "stopped": self.stopped,
+        }
+
+
+def measure_keys(workflow: Workflow) -> dict[tuple[str, str], str]:
+    """(experiment label, measure) -> the name the calibrator sees: the measure's own name
+    when no other experiment has it, else ``label.measure``."""
+    owners: dict[str, list[str]] = {}
+    for config in workflow.experiments:
+        for measure in get_experiment(config.kind).measures:
+            owners.setdefault(measure, []).append(config.label)
+    return {
+        (label, measure): measure if len(labels) == 1 else f"{label}.{measure}"
+        for measure, labels in owners.items()
+        for label in labels
+    }
+
+
+def calibration_targets(workflow: Workflow) -> dict[str, Target]:
+    keys = measure_keys(workflow)
+    targets = {
+        keys[(config.label, measure)]: target
+        for config in workflow.experiments
+        for measure, target in config.targets.items()
+    }
+    if not targets:
+        raise ConfigError(
+            "experiments: no experiment has targets; a calibration needs at least one "
+            "(targets: {aor_deg: {value: 30, error: 1}})",
+            field="experiments",
+        )
+    return targets
+
+
+def make_calibrator(workflow: Workflow, workers: int = 1) -> Calibrator:
+    cfg = workflow.calibration
+    if cfg is None:
+        raise ConfigError(
+            "calibration: the workflow has no calibration block; add e.g. "
+            "calibration: {method: factorial, levels: 4}",
+            field="calibration",
+        )
+    if not workflow.parameters:
+        raise ConfigError(
+            "parameters: a calibration needs free parameters with low/high bounds",
+            field="parameters",
+        )
+    space = Space.of(workflow.parameters)
+    targets = calibration_targets(workflow)
+    unknown = sorted(set(cfg.weights) - set(targets))
+    if unknown:
+        raise ConfigError(
+            f"calibration.weights.{unknown[0]}: not a targeted measure; targeted: "
+            f"{', '.join(targets)}",
+            field=f"calibration.weights.{unknown[0]}",
+        )
+    common = {
+        "weights": cfg.weights,
+        "widen": cfg.widen,
+        "unique_extent": cfg.unique_extent,
+        "seed": cfg.seed,
+    }
+    if cfg.method == "factorial":
+        if isinstance(cfg.levels, dict):
+            missing = sorted(set(space.names) - set(cfg.levels))
+            if missing:
+                raise ConfigError(
+                    f"calibration.levels: no levels for free parameter {missing[0]!r}",
+                    field="calibration.levels",
+                )
+        return Factorial(space, targets, levels=cfg.levels, **common)
+    return GSMC(
+        space,
+        targets,
+        budget=cfg.budget,
+        batch=cfg.batch or workers,
+        initial=cfg.initial,
+        acquisition=cfg.acquisition,
+        improvement_tol=cfg.improvement_tol,
+        **common,
+    )
+
+
+def _point_runs(workflow: Workflow, point: dict[str, float], repeats: int):
+    """[(seed index, experiment label, run id)] of one parameter set."""
+    out = []
+    for config in workflow.experiments:
+        for k, seed in enumerate(repeat_seeds(config.seed, repeats)):
+            (spec,) = build_specs(workflow, point, experiments=[config.label], seed=seed)
+            out.append((k, config.label, spec.run_id))
+    return out
+
+
+def tell_rows(
+    calibrator: Calibrator,
+    workflow: Workflow,
+    points: list[dict[str, float]],
+    rows: dict[str, dict],
+    repeats: int,
+) -> int:
+    """Tell the calibrator what the runs of ``points`` gave; returns how many were told."""
+    keys = measure_keys(workflow)
+    told = 0
+    for point in points:
+        by_seed: dict[int, list[tuple[str, dict]]] = {}
+        for k, label, run_id in _point_runs(workflow, point, repeats):
+            row = rows.get(run_id)
+            if row is not None:
+                by_seed.setdefault(k, []).append((label, row))
+        for group in by_seed.values():
+            if len(group) < len(workflow.experiments):
+                continue
+            failed = [row for _, row in group if row["status"] == "failed"]
+            if failed:
+                calibrator.tell(point, failed=failed[0]["failure_kind"] or "failed")
+                told += 1
+                continue
+            if any(row["status"] != "complete" for _, row in group):
+                continue
+            merged: dict[str, Any] = {}
+            flows = []
+            for label, row in group:
+                for measure, value in row["measures"].items():
+                    merged[keys.get((label, measure), f"{label}.{measure}")] = value
+                    if measure == FLOW_MEASURE:
+                        flows.append(bool(value))
+            if flows:
+                merged[FLOW_MEASURE] = all(flows)
+            calibrator.tell(point, merged)
+            told += 1
+    return told
+
+
+def drive(
+    calibrator: Calibrator,
+    workflow: Workflow,
+    evaluate: Evaluate,
+    repeats: int,
+    stop: threading.Event | None = None,
+) -> bool:
+    """Ask, evaluate, tell until the calibrator is done; False when evaluation stopped."""
+    while not calibrator.done:
+        if stop is not None and stop.is_set():
+            return False
+        points = calibrator.ask()
+        if not points:
+            return True
+        rows = evaluate(points)
+        if rows is None:
+            return False
+        if tell_rows(calibrator, workflow, points, rows, repeats) == 0:
+            log.warning("no run of this round finished; stopping the calibration")
+            return False
+    return True
+
+
+def calibrate(
+    source,
+    overrides: list[str] | None = None,
+    *,
+    out: Path | None = None,
+    executor: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    stop: threading.Event | None = None,
+    on_progress=None,
+    handle_signals: bool = False,
+) -> Calibration:
+    """Run the workflow's calibration to its end (or resume it) and write its report."""
+    start = time.monotonic()
+    workflow = load_workflow(source, overrides)
+    out_dir = Path(out) if out is not None else workflow.output_dir
+    config = executor_config(workflow, executor, workers, scheduler)
+    calibrator = make_calibrator(workflow, config.workers or 1)
+    repeats = workflow.calibration.repeats
+    stop = stop or threading.Event()
+    _save_workflow(workflow, out_dir)
+
+    def evaluate(points):
+        report = run_sweep(
+            workflow,
+            out=out_dir,
+            executor=executor,
+            workers=workers,
+            scheduler=scheduler,
+            stop=stop,
+            on_progress=on_progress,
+            handle_signals=handle_signals,
+            points=points,
+            repeats=repeats,
+        )
+        if report.stopped:
+            stop.set()
+        return {row["id"]: row for row in report.rows}
+
+    finished = drive(calibrator, workflow, evaluate, repeats, stop)
+    return _report(calibrator, workflow, out_dir, start, stopped=not finished)
+
+
+def analyse(out_dir: Path) -> Calibration:
+    """Redo the analysis of a calibration from its ledger, running nothing."""
+    start = time.monotonic()
+    out_dir = Path(out_dir)
+    copy = out_dir / CALIBRATION_DIR / WORKFLOW_COPY
+    if not copy.exists():
+        raise ConfigError(
+            f"{out_dir}: no calibration here ({copy} is missing); run demcal calibrate first"
+        )
+    workflow = load_workflow(json.loads(copy.read_text()))
+    calibrator = make_calibrator(workflow)
+    repeats = workflow.calibration.repeats
+    with Ledger.of(out_dir, create=False) as ledger:
+        rows = {row["id"]: row for row in ledger.rows()}
+
+    def evaluate(points):
+        wanted = [rid for p in points for _, _, rid in _point_runs(workflow, p, repeats)]
+        if not all(rid in rows and rows[rid]["status"] in ("complete", "failed") for rid in wanted):
+            return None
+        return rows
+
+    finished = drive(calibrator, workflow, evaluate, repeats)
+    if not calibrator.observations:
+        raise ConfigError(
+            f"{out_dir}: the ledger holds no finished run of this calibration's first round "
+            "(the templates or experiment code may have changed since); run demcal "
+            "calibrate again"
+        )
+    return _report(calibrator, workflow, out_dir, start, stopped=not finished)
+
+
+def _save_workflow(workflow: Workflow, out_dir: Path) -> None:
+    target = out_dir / CALIBRATION_DIR
+    target.mkdir(parents=True, exist_ok=True)
+    data = workflow.model_dump(mode="json", exclude_unset=True)
+    (target / WORKFLOW_COPY).write_text(json.dumps(data, indent=2))
+
+
+def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
+    from orchestrator.report.calibration_plots import plot_calibration
+
+    target = out_dir / CALIBRATION_DIR
+    target.mkdir(parents=True, exist_ok=True)
+    result = calibrator.result()
+    if stopped:
+        result.stop_reason = f"stopped before the end ({result.stop_reason})"
+    units = {
+        key: get_experiment(workflow.experiment(label).kind).measures[measure]
+        for (label, measure), key in measure_keys(workflow).items()
+    }
+    files = plot_calibration(calibrator, result, target, units=units)
+    calibration = Calibration(
+        result, calibrator, out_dir, files, time.monotonic() - start, stopped=stopped
+    )
+    payload = {
+        **calibration.to_json(),
+        "targets": {n: t.model_dump() for n, t in calibrator.targets.items()},
+        "observations": [
+            {"parameters": o.params, "measures": o.measures, "failed": o.failed}
+            for o in calibrator.observations
+        ],
+    }
+    (target / RESULT_NAME).write_text(json.dumps(payload, indent=2, default=float))
+    files.append(target / RESULT_NAME)
+    return calibration
