@@ -87,3 +87,113 @@ def stl_text(triangles: np.ndarray, name: str = "rig") -> str:
     buffer = io.BytesIO()
     body.save(name, fh=buffer, mode=stl.Mode.ASCII, update_normals=False)
     return buffer.getvalue().decode("ascii")
+
+
+def rectangle(origin, edge_u, edge_v) -> np.ndarray:
+    """Triangles (2, 3, 3) of the parallelogram spanned by ``edge_u`` and ``edge_v``."""
+    o = np.asarray(origin, dtype=float)
+    u, v = np.asarray(edge_u, dtype=float), np.asarray(edge_v, dtype=float)
+    return np.asarray([(o, o + u, o + u + v), (o, o + u + v, o + v)])
+
+
+def horizontal_rectangle(x_min: float, x_max: float, y_min: float, y_max: float, z: float):
+    """Triangles of the horizontal rectangle ``[x_min, x_max] x [y_min, y_max]`` at ``z``."""
+    return rectangle((x_min, y_min, z), (x_max - x_min, 0.0, 0.0), (0.0, y_max - y_min, 0.0))
+
+
+def slotted_plate(
+    x_min: float,
+    x_max: float,
+    y_min: float,
+    y_max: float,
+    slot_min: float,
+    slot_max: float,
+    z: float,
+) -> np.ndarray:
+    """A horizontal plate at ``z`` with a slot ``slot_min < x < slot_max`` across its depth.
+
+    The middle plate of a draw-down test; the slot's cover (the trapdoor) is
+    ``horizontal_rectangle(slot_min, slot_max, y_min, y_max, z)``.
+    """
+    if not x_min < slot_min < slot_max < x_max:
+        raise ValueError(
+            f"the slot must lie inside the plate: need {x_min:g} < {slot_min:g} < "
+            f"{slot_max:g} < {x_max:g}"
+        )
+    return np.concatenate(
+        [
+            horizontal_rectangle(x_min, slot_min, y_min, y_max, z),
+            horizontal_rectangle(slot_max, x_max, y_min, y_max, z),
+        ]
+    )
+
+
+def _square_ring(half_width: float, segments: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit directions and their distances to a centred square of half-width ``half_width``.
+
+    ``segments`` is a multiple of 8 so that the square's corners are vertices and every
+    outer edge lies on one side of the square.
+    """
+    if segments < 8 or segments % 8:
+        raise ValueError(f"segments must be a positive multiple of 8, got {segments}")
+    theta = np.linspace(0.0, 2.0 * np.pi, segments + 1)
+    directions = np.column_stack([np.cos(theta), np.sin(theta)])
+    reach = half_width / np.max(np.abs(directions), axis=1)
+    return directions, reach
+
+
+def plate_with_hole(half_width: float, hole_radius: float, z: float = 0.0, segments: int = 64):
+    """A square plate centred on the z axis at height ``z`` with a circular hole in its middle.
+
+    The flat bottom of a discharge bin; the cover of the hole (the shutter) is
+    ``annulus(0.0, hole_radius, z, segments)``.
+    """
+    if not 0.0 < hole_radius < half_width:
+        raise ValueError(
+            f"the hole must fit inside the plate: need 0 < {hole_radius:g} < {half_width:g}"
+        )
+    directions, reach = _square_ring(half_width, segments)
+    inner = np.column_stack([hole_radius * directions, np.full(len(directions), z)])
+    outer = np.column_stack([reach[:, None] * directions, np.full(len(directions), z)])
+    triangles = []
+    for i in range(segments):
+        triangles.append((inner[i], outer[i], outer[i + 1]))
+        triangles.append((inner[i], outer[i + 1], inner[i + 1]))
+    return np.asarray(triangles)
+
+
+def box_sides(x_lo: float, x_hi: float, y_lo: float, y_hi: float, z_lo: float, z_hi: float):
+    """The four vertical walls (no floor, no lid) of a rectangular box, as triangles."""
+    corners = [(x_lo, y_lo), (x_hi, y_lo), (x_hi, y_hi), (x_lo, y_hi)]
+    triangles = []
+    for (xa, ya), (xb, yb) in zip(corners, corners[1:] + corners[:1], strict=True):
+        triangles += _quad((xa, ya, z_lo), (xb, yb, z_lo), (xb, yb, z_hi), (xa, ya, z_hi))
+    return np.asarray(triangles, dtype=float)
+
+
+def rectangular_frame(inner: tuple[float, float, float, float], margin: float, z: float):
+    """A flat frame at ``z`` around the rectangle ``inner`` = (x_lo, x_hi, y_lo, y_hi),
+    ``margin`` wide: the flange of a shear box half; ``margin`` 0 gives nothing, and an
+    ``inner`` of zero size gives a plate."""
+    x_lo, x_hi, y_lo, y_hi = inner
+    outer = (x_lo - margin, x_hi + margin, y_lo - margin, y_hi + margin)
+    rings = [
+        [(x_lo, y_lo), (x_hi, y_lo), (x_hi, y_hi), (x_lo, y_hi)],
+        [(outer[0], outer[2]), (outer[1], outer[2]), (outer[1], outer[3]), (outer[0], outer[3])],
+    ]
+    triangles = []
+    for k in range(4):
+        a, b = rings[0][k], rings[0][(k + 1) % 4]
+        c, d = rings[1][(k + 1) % 4], rings[1][k]
+        triangles += _quad((*a, z), (*b, z), (*c, z), (*d, z))
+    return np.asarray(triangles, dtype=float)
+
+
+def plate(x_lo: float, x_hi: float, y_lo: float, y_hi: float, z: float) -> np.ndarray:
+    """A horizontal rectangular plate at ``z`` (a floor or a lid), as two triangles."""
+    return np.asarray(_quad((x_lo, y_lo, z), (x_hi, y_lo, z), (x_hi, y_hi, z), (x_lo, y_hi, z)))
+
+
+def _quad(a, b, c, d) -> list:
+    """Two triangles of the planar quadrilateral a-b-c-d."""
+    return [(a, b, c), (a, c, d)]

@@ -1,0 +1,81 @@
+"""Sizing helpers shared by the box-shaped flow rigs (draw-down, shear box, discharge).
+
+Each rig is sized from the particle diameter unless the user gives absolute lengths;
+its bed holds as many particles as a poured packing of the bed's volume, and the
+random insertion needs a taller region than the settled bed (INSERT_PACKING).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.deck import FINAL_DUMP, GRAVITY, mean_particle_volume
+from orchestrator.errors import ConfigError
+from orchestrator.experiments.base import particles_across_warning
+from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
+from orchestrator.io import ParticleFrame, read_dump, read_series
+
+SERIES_FILE = "series.txt"
+
+
+@dataclass(frozen=True)
+class FrameSeries:
+    """What a flow rig's run leaves: the final frame and the deck's mass time series."""
+
+    frame: ParticleFrame
+    series: dict[str, np.ndarray]
+
+
+def read_frame_and_series(run_dir: Path) -> FrameSeries:
+    run_dir = Path(run_dir)
+    return FrameSeries(read_dump(run_dir / FINAL_DUMP), read_series(run_dir / SERIES_FILE))
+
+
+def scaled(value: float | None, diameters: float, diameter: float) -> float:
+    """``value`` (m) when given, else ``diameters`` particle diameters."""
+    return diameters * diameter if value is None else value
+
+
+def bed_particles(bed_volume: float, material) -> int:
+    """How many particles a poured bed of ``bed_volume`` (m3) holds."""
+    return max(1, round(bed_volume * BED_PACKING / mean_particle_volume(material)))
+
+
+def insert_height(particles: int, material, area: float) -> float:
+    """Height of an insertion region of ``area`` (m2) that can take ``particles``."""
+    return particles * mean_particle_volume(material) / INSERT_PACKING / area
+
+
+def domain(half_x: float, half_y: float, z_low: float, z_high: float, margin: float):
+    """The simulation box ``[xlo, xhi, ylo, yhi, zlo, zhi]`` around a centred rig."""
+    return [
+        -half_x - margin,
+        half_x + margin,
+        -half_y - margin,
+        half_y + margin,
+        z_low - margin,
+        z_high + margin,
+    ]
+
+
+def velocity_bound(height: float) -> float:
+    """A speed no particle reaches in a rig of ``height`` unless the run is unstable."""
+    return 10.0 * math.sqrt(2.0 * GRAVITY * height)
+
+
+def across_warnings(sizes: dict[str, float], particle_diameter: float) -> list[str]:
+    """The particles-across warnings (chapter §1.5.2) for every named rig dimension."""
+    found = (
+        particles_across_warning(name, size, particle_diameter) for name, size in sizes.items()
+    )
+    return [w for w in found if w]
+
+
+def require(condition: bool, field: str, message: str) -> None:
+    """Raise a ConfigError on ``geometry.<field>`` unless ``condition`` holds."""
+    if not condition:
+        raise ConfigError(f"geometry.{field}: {message}", field=f"geometry.{field}")
