@@ -296,6 +296,39 @@ class OutputConfig(Strict):
     keep_dumps: Literal["final", "all"] = "final"
 
 
+class CalibrationConfig(Strict):
+    """How ``demcal calibrate`` chooses parameter sets and judges them.
+
+    ``factorial``: every combination of ``levels`` per free parameter (chapter §1.7.2).
+    ``gsmc``: a Gaussian-process loop (chapter §1.9) with a Sobol start of ``initial``
+    points (default: the power of two at or above 2 (d + 1)), ``batch`` proposals per
+    round (default: the executor's workers), at most ``budget`` parameter sets. Both:
+    ``repeats`` engine seeds per parameter set, band widening by ``widen`` times the
+    repeat spread, ``weights`` of the cumulative error, and ``unique_extent``, the
+    largest share of a parameter's range the feasible region may span to be "unique".
+    """
+
+    method: Literal["factorial", "gsmc"]
+    levels: int | dict[str, int] = 8
+    repeats: int = Field(1, ge=1)
+    widen: float = Field(0.0, ge=0)
+    weights: dict[str, float] = Field(default_factory=dict)
+    unique_extent: float = Field(0.2, gt=0, le=1)
+    budget: int = Field(40, ge=2)
+    batch: int | None = Field(None, ge=1)
+    initial: int | None = Field(None, ge=2)
+    acquisition: Literal["ei", "lcb"] = "ei"
+    improvement_tol: float = Field(0.05, ge=0)
+    seed: int = Field(0, ge=0)
+
+    @model_validator(mode="after")
+    def _levels(self) -> CalibrationConfig:
+        levels = [self.levels] if isinstance(self.levels, int) else list(self.levels.values())
+        if any(n < 2 for n in levels):
+            raise ValueError(f"levels: at least 2 per parameter, got {self.levels}")
+        return self
+
+
 class Workflow(Strict):
     schema_version: Literal[1]
     name: str = Field(min_length=1)
@@ -309,6 +342,7 @@ class Workflow(Strict):
     output: OutputConfig = Field(default_factory=OutputConfig)
     design: DesignConfig | None = None
     executor: ExecutorConfig = Field(default_factory=ExecutorConfig)
+    calibration: CalibrationConfig | None = None
 
     @field_validator("output", mode="before")
     @classmethod
@@ -431,8 +465,14 @@ class Workflow(Strict):
 # --- loading -------------------------------------------------------------------------
 
 
-def load_workflow(source: str | Path | dict, overrides: list[str] | None = None) -> Workflow:
+def load_workflow(
+    source: str | Path | dict | Workflow, overrides: list[str] | None = None
+) -> Workflow:
     """Validate a workflow from a YAML path or a mapping; ``overrides`` are ``key=value``."""
+    if isinstance(source, Workflow):
+        if not overrides:
+            return source
+        source = source.model_dump(mode="json", exclude_unset=True)
     if isinstance(source, dict):
         data = copy.deepcopy(source)
         where = "<dict>"
