@@ -46,6 +46,8 @@ class StopFlag(Protocol):
 
     def set(self) -> None: ...
 
+    def wait(self, timeout: float | None = None) -> bool: ...
+
 
 @dataclass
 class Backend:
@@ -110,6 +112,9 @@ class DaskStop:
 
     def set(self) -> None:
         self._event().set()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        return self._event().wait(timeout)
 
     def __reduce__(self):
         return (DaskStop, (self.name,))

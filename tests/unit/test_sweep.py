@@ -333,3 +333,24 @@ def test_a_sweep_goes_through_a_running_dask_scheduler_given_its_address(tmp_pat
     assert report.ok and report.counts["complete"] == 4
     frame = results_frame(tmp_path / "d")
     assert sorted(frame["aor_deg"]) == sorted(21.0 + 10.0 * frame["rolling_friction"])
+
+
+def blocking_task(spec, run_dir, keep_dumps, stop):
+    stop.wait(60)
+    return outcome(spec, run_dir, "failed", "interrupted", "stopped on request")
+
+
+def test_a_stop_reaches_dask_workers_and_marks_their_runs_interrupted(tmp_path, monkeypatch):
+    monkeypatch.setattr(sweep_module, "run_task", blocking_task)
+    stop = threading.Event()
+    data = workflow_data(
+        executor={"kind": "dask", "cluster": "local", "cluster_kwargs": {"processes": False}}
+    )
+
+    def on_progress(p):
+        if p.running == 2:
+            stop.set()
+
+    report = run_sweep(data, out=tmp_path / "d", workers=2, stop=stop, on_progress=on_progress)
+    assert report.stopped
+    assert (report.counts["interrupted"], report.counts["pending"]) == (2, 2)
