@@ -293,7 +293,7 @@ def _save_workflow(workflow: Workflow, out_dir: Path) -> None:
 
 
 def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
-    from orchestrator.report.calibration_plots import plot_calibration
+    from orchestrator.report.calibration_plots import plot_calibration, plot_convergence
 
     target = out_dir / CALIBRATION_DIR
     target.mkdir(parents=True, exist_ok=True)
@@ -305,6 +305,7 @@ def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
         for (label, measure), key in measure_keys(workflow).items()
     }
     files = plot_calibration(calibrator, result, target, units=units)
+    files += plot_convergence(calibrator, target)
     calibration = Calibration(
         result, calibrator, out_dir, files, time.monotonic() - start, stopped=stopped
     )
@@ -319,3 +320,44 @@ def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
     (target / RESULT_NAME).write_text(json.dumps(payload, indent=2, default=float))
     files.append(target / RESULT_NAME)
     return calibration
+
+
+# --- ask/tell through a state file, for batch scripts on clusters ------------------------
+
+
+def _state_calibrator(source, overrides, state: Path) -> tuple[Calibrator, dict]:
+    workflow = load_workflow(source, overrides)
+    calibrator = make_calibrator(workflow)
+    data = json.loads(state.read_text()) if state.exists() else {"observations": []}
+    if isinstance(calibrator, Factorial):
+        calibrator.ask()
+    for obs in data["observations"]:
+        calibrator.tell(obs["parameters"], obs.get("measures"), failed=obs.get("failed"))
+    return calibrator, data
+
+
+def ask_batch(source, overrides, state: Path, n: int | None = None) -> list[dict[str, float]]:
+    """The next parameter sets to run, given everything told into ``state`` so far."""
+    calibrator, _ = _state_calibrator(source, overrides, Path(state))
+    if isinstance(calibrator, Factorial):
+        told = {tuple(o.params.values()) for o in calibrator.observations}
+        todo = [p for p in calibrator.grid if tuple(p.values()) not in told]
+        return todo[:n] if n else todo
+    return calibrator.ask(n)
+
+
+def tell_batch(
+    source, overrides, state: Path, params: dict, measures: dict | None, failed: str | None
+) -> int:
+    """Record one result in ``state`` (validated by the calibrator); returns the count."""
+    state = Path(state)
+    calibrator, data = _state_calibrator(source, overrides, state)
+    calibrator.tell(params, measures, failed=failed)
+    data["observations"].append({"parameters": params, "measures": measures, "failed": failed})
+    state.write_text(json.dumps(data, indent=2))
+    return len(data["observations"])
+
+
+def state_result(source, overrides, state: Path) -> Result:
+    calibrator, _ = _state_calibrator(source, overrides, Path(state))
+    return calibrator.result()

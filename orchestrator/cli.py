@@ -304,6 +304,58 @@ def analyse(out: Path, fmt: str) -> None:
     _show_calibration(run_analysis(out), fmt)
 
 
+state_opt = click.option(
+    "--state",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="JSON file holding what was told so far (created by the first tell).",
+)
+
+
+@cli.command()
+@workflow_arg
+@set_opt
+@state_opt
+@click.option("--n", "count", type=click.IntRange(min=1), default=None, help="How many sets.")
+@click.option("--result", "show_result", is_flag=True, help="Print the result instead.")
+def ask(workflow, overrides, state, count, show_result) -> None:
+    """Print the next parameter sets to run as JSON (for batch scripts); [] when done."""
+    from orchestrator.campaign import ask_batch, state_result
+
+    if show_result:
+        click.echo(json.dumps(state_result(workflow, list(overrides), state).to_json(), indent=2))
+        return
+    click.echo(json.dumps(ask_batch(workflow, list(overrides), state, count), indent=2))
+
+
+@cli.command()
+@workflow_arg
+@set_opt
+@state_opt
+@click.option("--params", required=True, help='JSON: {"sliding_friction": 0.4, ...}')
+@click.option("--measures", default=None, help='JSON: {"aor_deg": 31.2, ...}')
+@click.option("--failed", default=None, metavar="KIND", help="The run failed (e.g. unstable).")
+def tell(workflow, overrides, state, params, measures, failed) -> None:
+    """Record what one parameter set measured (or how it failed) in the state file."""
+    from orchestrator.campaign import tell_batch
+
+    def parsed(name, text):
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise click.BadParameter(f"not JSON: {exc}", param_hint=name) from None
+
+    count = tell_batch(
+        workflow,
+        list(overrides),
+        state,
+        parsed("--params", params),
+        parsed("--measures", measures) if measures is not None else None,
+        failed,
+    )
+    click.echo(f"told: {count} result(s) in {state}", err=True)
+
+
 def _show_calibration(calibration, fmt: str) -> None:
     data = calibration.to_json()
     if fmt == "json":

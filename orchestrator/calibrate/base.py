@@ -93,12 +93,23 @@ class Calibrator:
         failed: str | None = None,
     ) -> None:
         if (measures is None) == (failed is None):
-            raise ValueError("tell takes measures or failed=<kind>, exactly one")
+            raise ConfigError("tell: give the measures or failed=<kind>, exactly one")
+        absent = [n for n in self.space.names if n not in params]
+        if absent:
+            raise ConfigError(
+                f"tell: params lack free parameter(s) {', '.join(absent)}; "
+                f"got {', '.join(params) or 'none'}",
+                field="params",
+            )
         point = {name: float(params[name]) for name in self.space.names}
         if measures is not None:
             missing = [m for m in self.targets if m not in measures]
             if missing:
-                raise ValueError(f"tell: measures lack targeted {', '.join(missing)}")
+                raise ConfigError(
+                    f"tell: measures lack targeted {', '.join(missing)}; "
+                    f"got {', '.join(measures) or 'none'}",
+                    field="measures",
+                )
         self.observations.append(
             Observation(point, dict(measures) if measures is not None else None, failed)
         )

@@ -182,13 +182,17 @@ def _observed(cal: Calibrator, i, j):
             stopped.append(xy)
         else:
             ok.append(xy)
-    return ok, failed, stopped
+    ordered = cal.method == "gsmc"
+    order = [(o.params[names[i]], o.params[names[j]]) for o in cal.observations] if ordered else []
+    return ok, failed, stopped, order
 
 
 def _decorate(ax, space, i, j, observed, best):
-    ok, failed, stopped = observed
+    ok, failed, stopped, order = observed
     if ok:
         ax.plot(*np.array(ok).T, "k.", ms=4, label="_runs")
+    for k, (u, v) in enumerate(order, start=1):
+        ax.annotate(str(k), (u, v), xytext=(3, 3), textcoords="offset points", fontsize=6)
     if stopped:
         ax.plot(*np.array(stopped).T, "^", color="grey", ms=5, label="_no flow")
     if failed:
@@ -253,3 +257,66 @@ def _one_parameter(fig, axes, cal, result, u, bands, measures, units):
         f"({result.failed} failed)"
     )
     fig.tight_layout()
+
+
+def plot_convergence(calibrator: Calibrator, out_dir: str | Path) -> list[Path]:
+    """Best cumulative error so far and the in-band probability against the runs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    out_dir = Path(out_dir)
+    errors, best, running = [], [], np.inf
+    for obs in calibrator.observations:
+        if obs.ok:
+            value = sum(
+                calibrator.weights.get(n, 1.0) * ((float(obs.measures[n]) - t.value) / t.error) ** 2
+                for n, t in calibrator.targets.items()
+            )
+            running = min(running, value)
+        errors.append(np.nan if not obs.ok else value)
+        best.append(running)
+    runs = np.arange(1, len(best) + 1)
+    history = getattr(calibrator, "history", [])
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    left.semilogy(runs, np.array(errors) + 1e-3, "o", color="grey", ms=4, label="each run")
+    left.semilogy(runs, np.array(best) + 1e-3, "-", color="tab:red", lw=2, label="best so far")
+    left.axhline(
+        len(calibrator.targets),
+        color="black",
+        ls="--",
+        lw=1,
+        label="every measure at its band edge",
+    )
+    failed = [k + 1 for k, o in enumerate(calibrator.observations) if not o.ok]
+    for k in failed:
+        left.axvline(k, color="red", ls=":", lw=1)
+    left.set(
+        xlabel="runs",
+        ylabel="cumulative error Σ((y−t)/e)²",
+        title="convergence (dotted: failed runs)",
+    )
+    left.legend(fontsize=8)
+    if history:
+        steps = [h["runs"] for h in history]
+        right.plot(steps, [h["p_in_band"] for h in history], "o-", color="tab:green")
+        right.set_ylim(-0.02, 1.02)
+        right.set_ylabel("P(every measure in band) at the best point", color="tab:green")
+        twin = right.twinx()
+        twin.semilogy(
+            steps,
+            [max(h["expected_improvement"], 1e-6) for h in history],
+            "s--",
+            color="tab:blue",
+        )
+        twin.set_ylabel("expected improvement of the next batch", color="tab:blue")
+    right.set(xlabel="runs", title="surrogate after each round")
+    fig.tight_layout()
+    written = []
+    for suffix in (".png", ".svg"):
+        path = out_dir / f"convergence{suffix}"
+        fig.savefig(path, dpi=110)
+        written.append(path)
+    plt.close(fig)
+    return written

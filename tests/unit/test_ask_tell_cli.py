@@ -1,0 +1,80 @@
+import json
+
+import pytest
+import yaml
+
+from orchestrator.cli import main
+from tests.unit.analytic import SPACE, TRUTH, angle, mass
+
+
+@pytest.fixture
+def workflow(smoke_workflow, tmp_path):
+    data = yaml.safe_load(smoke_workflow.read_text())
+    data["parameters"] = {k: {"low": lo, "high": hi} for k, (lo, hi) in SPACE.items()}
+    data["experiments"][0]["targets"] = {
+        "aor_deg": {"value": float(angle(TRUTH)), "error": 0.7},
+        "heap_height_m": {"value": float(mass(TRUTH)), "error": 0.15},
+    }
+    data["calibration"] = {"method": "gsmc", "budget": 16, "batch": 2, "seed": 0}
+    path = tmp_path / "wf.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def call(capsys, *argv) -> str:
+    assert main(list(argv)) == 0
+    return capsys.readouterr().out
+
+
+def test_a_batch_script_loop_of_ask_and_tell_reaches_the_answer(workflow, tmp_path, capsys):
+    state = tmp_path / "state.json"
+    rounds = 0
+    while True:
+        batch = json.loads(call(capsys, "ask", str(workflow), "--state", str(state)))
+        if not batch:
+            break
+        rounds += 1
+        for params in batch:
+            measures = {"aor_deg": float(angle(params)), "heap_height_m": float(mass(params))}
+            call(
+                capsys,
+                "tell",
+                str(workflow),
+                "--state",
+                str(state),
+                "--params",
+                json.dumps(params),
+                "--measures",
+                json.dumps(measures),
+            )
+    result = json.loads(call(capsys, "ask", str(workflow), "--state", str(state), "--result"))
+    assert rounds >= 2
+    assert result["verdict"] == "unique"
+    assert result["runs"] == len(json.loads(state.read_text())["observations"]) <= 16
+    for name, truth in TRUTH.items():
+        assert abs(result["parameters"][name] - truth) < 0.1
+
+
+def test_tell_without_measures_or_failure_is_a_clear_error(workflow, tmp_path, capsys):
+    params = json.dumps({"sliding_friction": 0.3, "rolling_friction": 0.2})
+    status = main(["tell", str(workflow), "--state", str(tmp_path / "s.json"), "--params", params])
+    assert status != 0
+    assert "give the measures or failed=<kind>" in capsys.readouterr().err
+
+
+def test_tell_a_failure_is_recorded(workflow, tmp_path, capsys):
+    state = tmp_path / "s.json"
+    params = json.dumps({"sliding_friction": 0.3, "rolling_friction": 0.2})
+    call(
+        capsys,
+        "tell",
+        str(workflow),
+        "--state",
+        str(state),
+        "--params",
+        params,
+        "--failed",
+        "unstable",
+    )
+    saved = json.loads(state.read_text())["observations"]
+    assert saved == [{"parameters": json.loads(params), "measures": None, "failed": "unstable"}]
