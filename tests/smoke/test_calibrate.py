@@ -68,3 +68,20 @@ def test_analyse_redoes_the_answer_from_the_ledger_without_running(calibrated):
         assert ledger.counts() == before
     assert again.result.verdict == calibration.result.verdict
     assert again.result.parameters == pytest.approx(calibration.result.parameters)
+
+
+def test_gsmc_on_the_engine_finds_the_rolling_friction_that_made_the_target(tmp_path):
+    data = workflow_with({})
+    (truth,) = run_once(data, ["rolling_friction=0.3"], out=tmp_path / "truth")
+    data["parameters"] = {"rolling_friction": {"low": 0.05, "high": 0.5}}
+    data["experiments"][0]["targets"] = {
+        "aor_deg": {"value": truth.measures["aor_deg"], "error": 1.0}
+    }
+    data["calibration"] = {"method": "gsmc", "budget": 8, "batch": 2, "initial": 4}
+    calibration = calibrate(data, out=tmp_path / "gsmc")
+    result = calibration.result
+    assert result.runs <= 8
+    low, high = result.analysis.extents["rolling_friction"]
+    assert low <= 0.3 <= high
+    assert abs(result.analysis.predicted["aor_deg"] - truth.measures["aor_deg"]) <= 1.0
+    assert (tmp_path / "gsmc" / "calibration" / "convergence.png").exists()
