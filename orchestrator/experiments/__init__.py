@@ -7,6 +7,7 @@ from orchestrator.experiments.base import Experiment
 from orchestrator.experiments.bulk_density import BulkDensity
 from orchestrator.experiments.confined_compression import ConfinedCompression
 from orchestrator.experiments.drop_test import DropTest
+from orchestrator.experiments.funnel import Funnel
 from orchestrator.experiments.inclined_wall import InclinedWall
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
 from orchestrator.experiments.rotating_drum import RotatingDrum
@@ -16,6 +17,7 @@ REGISTRY: dict[str, Experiment] = {
     for e in (
         LiftingCylinder(),
         RotatingDrum(),
+        Funnel(),
         BulkDensity(),
         DropTest(),
         InclinedWall(),

@@ -229,3 +229,35 @@ def synthetic_outputs_rotating_drum(spec) -> dict:
     time = np.linspace(0.0, 1.0, 11)
     counts = {"time": time, "atoms": np.full(11, n), "inside": np.full(11, n)}
     return {"frames": frames, "counts": counts}
+
+
+def with_masses(frame: ParticleFrame, density: float = 2500.0) -> ParticleFrame:
+    """The frame with solid-sphere masses of ``density``."""
+    masses = 4.0 / 3.0 * np.pi * frame.radii**3 * density
+    return ParticleFrame.from_arrays(frame.positions, frame.radii, masses=masses)
+
+
+def linear_drain(mass: float, rate: float, *, interval: float = 0.005, after: float = 0.3):
+    """A container of ``mass`` (kg) emptying at a constant ``rate`` (kg/s) from time 0,
+    sampled every ``interval`` until ``after`` s past empty: (elapsed, mass left)."""
+    elapsed = np.arange(interval, mass / rate + after, interval)
+    return elapsed, np.clip(mass - rate * elapsed, 0.0, None)
+
+
+def synthetic_outputs_funnel(spec):
+    """A 25 deg heap on the floor under the spec's funnel, which emptied at 0.3 kg/s."""
+    from orchestrator.experiments.funnel import layout
+    from orchestrator.experiments.rig import FrameSeries
+
+    lay = layout(spec)
+    heap = with_masses(cone_heap(25.0, radius=spec.material.max_radius, height=0.6 * lay.outlet_z))
+    total = float(heap.masses.sum())
+    elapsed, left = linear_drain(total, 0.3)
+    series = {
+        "elapsed": elapsed,
+        "mass_funnel": left,
+        "mass_total": np.full(len(elapsed), total),
+        "n_funnel": np.round(left / heap.masses[0]),
+        "n_floor": len(heap) - np.round(left / heap.masses[0]),
+    }
+    return FrameSeries(heap, series)

@@ -1,0 +1,82 @@
+"""The funnel test on the real engine: 1000 particles through a 7-diameter outlet."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.engine import LOG_NAME, parse_log
+from orchestrator.io import read_dump, read_series
+from tests.conftest import REPO
+from tests.smoke.cli_run import run_workflow
+
+pytestmark = pytest.mark.engine
+
+SMOKE = REPO / "workflows" / "funnel_smoke.yaml"
+PARTICLES = 1000
+OUTLET = 0.035
+DIAMETER = 0.005
+
+
+@pytest.fixture(scope="module")
+def pours(tmp_path_factory) -> dict[float, dict]:
+    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
+    runs = {}
+    for rolling in (0.1, 0.4):
+        (entry,) = run_workflow(
+            SMOKE,
+            tmp_path_factory.mktemp(f"rf{rolling}"),
+            f"rolling_friction={rolling}",
+            "sliding_friction=0.5",
+        )
+        runs[rolling] = entry
+    return runs
+
+
+def test_both_funnels_empty_into_a_heap(pours):
+    for entry in pours.values():
+        assert entry["status"] == "complete"
+        m = entry["measures"]
+        assert m["flowed"] is True and m["heap_formed"] is True
+        assert m["particles_funnel"] == 0 and m["mass_funnel_kg"] == 0.0
+        assert 10.0 < m["aor_deg"] < 40.0
+
+
+def test_rolling_friction_raises_the_poured_angle_by_at_least_4_degrees(pours):
+    low, high = pours[0.1]["measures"]["aor_deg"], pours[0.4]["measures"]["aor_deg"]
+    assert high - low >= 4.0, f"rolling 0.1: {low:.1f} deg, rolling 0.4: {high:.1f} deg"
+
+
+def test_every_inserted_particle_is_in_the_funnel_or_on_the_floor_throughout(pours):
+    for entry in pours.values():
+        run_dir = Path(entry["run_dir"])
+        summary = parse_log((run_dir / LOG_NAME).read_text())
+        assert summary.inserted == PARTICLES and not summary.has("DEMCAL_DELETE")
+        series = read_series(run_dir / "series.txt")
+        assert np.all(series["n_funnel"] + series["n_floor"] == PARTICLES)
+        frame = read_dump(run_dir / "final.dump")
+        assert len(frame) == len(set(frame.ids.tolist())) == PARTICLES
+
+
+def test_the_discharge_rate_and_time_agree_with_beverloo_and_the_mass(pours):
+    """Beverloo's W = C rho_b sqrt(g) (D0 - k d)^2.5 with C = 0.58, k = 1.5 and a poured
+    packing of 0.6 predicts the rate within a factor of 2 (the funnel is conical, not the
+    flat-bottomed bin of the law), and the 95 % time is close to 0.95 M / W: no trickle."""
+    beverloo = 0.58 * 0.6 * 2500 * math.sqrt(9.81) * (OUTLET - 1.5 * DIAMETER) ** 2.5
+    for entry in pours.values():
+        m = entry["measures"]
+        series = read_series(Path(entry["run_dir"]) / "series.txt")
+        total = float(series["mass_total"][0])
+        assert 0.5 < m["mass_flow_rate_kg_s"] / beverloo < 2.0
+        assert 0.8 < m["discharge_time_s"] * m["mass_flow_rate_kg_s"] / (0.95 * total) < 1.3
+
+
+def test_the_heap_rests_on_the_floor_under_the_outlet(pours):
+    for entry in pours.values():
+        frame = read_dump(Path(entry["run_dir"]) / "final.dump")
+        speed = np.linalg.norm(frame.velocities, axis=1)
+        assert np.sqrt(np.mean(speed**2)) < 0.005 and np.mean(speed > 0.02) < 0.01
+        assert (frame.positions[:, 2] - frame.radii).min() > -1e-4
+        top = frame.positions[:, 2] > np.quantile(frame.positions[:, 2], 0.9)
+        assert np.linalg.norm(frame.positions[top, :2].mean(axis=0)) < OUTLET / 2
