@@ -78,7 +78,7 @@ def chart(rows: list[dict], ratios: dict[str, float], path: Path) -> None:
     from matplotlib import pyplot as plt
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
-    names = [r["mode"] for r in rows]
+    names = [r["mode"].replace(" ", "\n", 1) for r in rows]
     left.bar(names, [r["wall_s"] for r in rows], color=["#888", "#3a7", "#37a"])
     left.set_ylabel("wall time for all runs (s)")
     left.set_title(f"{rows[0]['runs']} smoke runs")
@@ -106,8 +106,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=6)
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "out")
+    parser.add_argument("--chart-only", action="store_true", help="redraw from the last JSON")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.chart_only:
+        saved = json.loads((args.out / "sweep_overhead.json").read_text())
+        chart(saved["rows"], saved["ratios"], args.out / "sweep_overhead.png")
+        return 0
     load_before = os.getloadavg()
     rows = []
     with tempfile.TemporaryDirectory(prefix="demcal-bench-") as tmp:
