@@ -183,6 +183,31 @@ def _fmt(value) -> str:
     return str(value)
 
 
+@cli.command("measure-photo")
+@click.argument("image", type=click.Path(dir_okay=False, exists=True, path_type=Path))
+@click.option("--px-per-m", type=float, default=None, help="Scale, for heights in metres.")
+@click.option("--roi", default=None, metavar="X,Y,W,H", help="Region of interest in pixels.")
+@format_opt
+def measure_photo(image: Path, px_per_m: float | None, roi: str | None, fmt: str) -> None:
+    """Angle of repose of the heap in a side-view photo (the simulations' algorithm)."""
+    from orchestrator.measures.image_aor import image_angle_of_repose, load_image
+
+    box = None
+    if roi is not None:
+        try:
+            box = tuple(int(v) for v in roi.split(","))
+        except ValueError:
+            box = ()
+        if len(box) != 4:
+            raise click.BadParameter(f"expected X,Y,W,H in pixels, got {roi!r}", param_hint="--roi")
+    measures = image_angle_of_repose(load_image(image), px_per_m=px_per_m, roi=box).as_measures()
+    if fmt == "json":
+        click.echo(json.dumps(measures, indent=2))
+    else:
+        for name, value in measures.items():
+            click.echo(f"{name:<16} {_fmt(value) if value is not None else '-'}")
+
+
 # --- sweeps ----------------------------------------------------------------------------
 
 out_arg = click.argument("out", type=click.Path(file_okay=False, exists=True, path_type=Path))

@@ -134,8 +134,40 @@ class Range(Strict):
 
 
 class Target(Strict):
+    """A lab value with its measurement error; an angle may come from a side-view photo
+    (``photo``, with ``px_per_m`` and ``roi``), measured by the same image algorithm that
+    demcal applies to rendered simulations (``measures.image_aor``)."""
+
     value: float
     error: float = Field(gt=0, description="measurement error, the half-width of the band")
+    px_per_m: float | None = Field(None, gt=0)
+    roi: tuple[int, int, int, int] | None = None
+    #: the photo ``value`` was measured from (set when the target gave ``photo:``)
+    measured_from: str | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _value_from_photo(cls, data: Any) -> Any:
+        if not isinstance(data, dict) or data.get("photo") is None:
+            return data
+        if data.get("value") is not None:
+            raise ValueError(
+                f"give value or photo, not both (got value={data['value']}, "
+                f"photo={data['photo']!r})"
+            )
+        from orchestrator.errors import MeasureError
+        from orchestrator.measures.image_aor import image_angle_of_repose, load_image
+
+        try:
+            measured = image_angle_of_repose(
+                load_image(data["photo"]),
+                px_per_m=data.get("px_per_m"),
+                roi=tuple(data["roi"]) if data.get("roi") else None,
+            )
+        except MeasureError as exc:
+            raise ValueError(f"photo {data['photo']!r}: {exc}") from None
+        rest = {k: v for k, v in data.items() if k != "photo"}
+        return {**rest, "value": measured.aor_deg, "measured_from": data["photo"]}
 
 
 class ExperimentConfig(Strict):
@@ -489,12 +521,23 @@ def load_workflow(
             raise ConfigError(f"{path}: not valid YAML: {exc}") from None
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: a workflow is a mapping, got {type(data).__name__}")
+        _resolve_photos(data, path.parent)
     for item in overrides or []:
         apply_override(data, item)
     try:
         return Workflow.model_validate(data)
     except ValidationError as exc:
         raise config_error(exc, Workflow, source=where) from None
+
+
+def _resolve_photos(data: dict, base: Path) -> None:
+    """Photo targets are paths relative to the workflow file."""
+    experiments = data.get("experiments")
+    for experiment in experiments if isinstance(experiments, list) else []:
+        targets = experiment.get("targets") if isinstance(experiment, dict) else None
+        for target in (targets or {}).values() if isinstance(targets, dict) else []:
+            if isinstance(target, dict) and isinstance(target.get("photo"), str):
+                target["photo"] = str(base / target["photo"])
 
 
 def apply_override(data: dict, item: str) -> None:

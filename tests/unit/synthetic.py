@@ -10,6 +10,9 @@ import numpy as np
 
 from orchestrator.io.frame import ParticleFrame
 
+# The box flow rigs' builders live in their own module.
+from tests.unit.synthetic_flow import synthetic_outputs_draw_down as synthetic_outputs_draw_down
+
 
 def cone_heap(
     angle_deg: float,
@@ -261,3 +264,58 @@ def synthetic_outputs_funnel(spec):
         "n_floor": len(heap) - np.round(left / heap.masses[0]),
     }
     return FrameSeries(heap, series)
+
+
+def heap_photo(
+    left_deg: float,
+    right_deg: float,
+    *,
+    width: int = 900,
+    height: int = 420,
+    base_px: int = 60,
+    rounded_px: int = 0,
+    bumpy_px: float = 0.0,
+    clutter: bool = True,
+    blur: int = 5,
+    noise: float = 6.0,
+    seed: int = 4,
+) -> np.ndarray:
+    """A grey side-view 'photo' of a heap with known flank angles: dark heap on a light,
+    uneven background with clutter, blurred and noisy. ``rounded_px`` rounds the crest."""
+    import cv2
+
+    rng = np.random.default_rng(seed)
+    floor = height - base_px
+    gradient = np.linspace(200, 240, width)[None, :].repeat(height, axis=0)
+    image = gradient.astype(np.float64)
+    apex_x, apex_h = width * 0.5, floor * 0.6
+    left_x = apex_x - apex_h / np.tan(np.radians(left_deg))
+    right_x = apex_x + apex_h / np.tan(np.radians(right_deg))
+    # flanks as many points with bumps of a few pixels: a mound of grains, not a ruler
+    t = np.linspace(0.0, 1.0, 60)[1:-1]
+    bumps = rng.normal(0.0, bumpy_px, (2, len(t))) if bumpy_px else np.zeros((2, len(t)))
+    left_edge = np.column_stack([left_x + t * (apex_x - left_x), floor - t * apex_h + bumps[0]])
+    right_edge = np.column_stack(
+        [apex_x + t * (right_x - apex_x), floor - apex_h + t * apex_h + bumps[1]]
+    )
+    polygon = np.vstack(
+        [[left_x, floor], left_edge, [apex_x, floor - apex_h], right_edge, [right_x, floor]]
+    ).astype(np.int32)
+    canvas = np.zeros((height, width), dtype=np.uint8)
+    cv2.fillPoly(canvas, [polygon], 255)
+    if rounded_px:
+        cv2.circle(canvas, (int(apex_x), int(floor - apex_h)), rounded_px, 0, -1)
+        cv2.circle(
+            canvas, (int(apex_x), int(floor - apex_h + rounded_px * 0.9)), rounded_px, 255, -1
+        )
+    canvas[floor:, :] = 255  # the table the heap stands on, in the heap's colour
+    image[canvas > 0] = 60
+    if clutter:
+        for _ in range(6):
+            cx, cy = int(rng.uniform(20, width - 20)), int(rng.uniform(10, 60))
+            cv2.circle(image, (cx, cy), int(rng.uniform(4, 12)), 70, -1)
+    image += rng.normal(0, noise, image.shape)
+    image = np.clip(image, 0, 255).astype(np.uint8)
+    if blur:
+        image = cv2.GaussianBlur(image, (blur | 1, blur | 1), 0)
+    return image
