@@ -254,6 +254,16 @@ def calibrate(
     return _report(calibrator, workflow, out_dir, start, stopped=not finished)
 
 
+def calibrate_workflow(source, overrides=None, *, keep_going: bool = False, **options):
+    """The staged procedure when the workflow has ``stages``, else one calibration."""
+    workflow = load_workflow(source, overrides)
+    if workflow.stages:
+        from orchestrator.stages import run_stages
+
+        return run_stages(workflow, keep_going=keep_going, **options)
+    return calibrate(workflow, **options)
+
+
 def analyse(out_dir: Path) -> Calibration:
     """Redo the analysis of a calibration from its ledger, running nothing."""
     start = time.monotonic()

@@ -292,31 +292,60 @@ def results(out: Path, fmt: str, aggregate: bool, output: Path | None) -> None:
 @click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default=None)
 @click.option("--scheduler", metavar="ADDRESS", default=None, help="A running Dask scheduler.")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@click.option("--keep-going", is_flag=True, help="Staged: go on after a no_overlap stage.")
 @format_opt
-def calibrate(workflow, overrides, workers, executor_kind, scheduler, out, fmt):
+def calibrate(workflow, overrides, workers, executor_kind, scheduler, out, keep_going, fmt):
     """Calibrate the free parameters of WORKFLOW against its targets (resumes OUT).
 
-    Writes OUT/calibration/calibration.json and the contour figures; exits 130 when stopped.
+    A workflow with stages runs them in order (density, direct, factorial/gsmc, validate).
+    Writes OUT/calibration/ (or OUT/stages/<name>/) with calibration.json and figures;
+    exits 1 when a stage stopped the procedure, 130 when stopped by a signal.
     """
-    from orchestrator.campaign import calibrate as run_calibration
+    from orchestrator.campaign import calibrate_workflow
 
     update, close = _rounds_bar()
     try:
-        calibration = run_calibration(
+        outcome = calibrate_workflow(
             workflow,
             list(overrides),
             out=out,
             executor=executor_kind,
             workers=workers,
             scheduler=scheduler,
+            keep_going=keep_going,
             on_progress=update,
             handle_signals=True,
         )
     finally:
         close()
-    _show_calibration(calibration, fmt)
-    if calibration.stopped:
+    if hasattr(outcome, "stages"):
+        _show_stages(outcome, fmt)
+        if not outcome.ok:
+            raise SystemExit(130 if outcome.message == "stopped on request" else 1)
+        return
+    _show_calibration(outcome, fmt)
+    if outcome.stopped:
         raise SystemExit(130)
+
+
+def _show_stages(staged, fmt: str) -> None:
+    data = staged.to_json()
+    if fmt == "json":
+        click.echo(json.dumps(data, indent=2, default=float))
+        return
+    lines = []
+    for stage in data["stages"]:
+        values = ", ".join(f"{k}={_fmt(v)}" for k, v in stage["values"].items()) or "-"
+        lines.append(
+            f"stage {stage['name']:<14} {stage['method']:<9} {stage['verdict']:<13} {values}"
+        )
+    lines.append(
+        "final: " + ", ".join(f"{k}={_fmt(v)}" for k, v in data["final_parameters"].items())
+    )
+    if data["message"]:
+        lines.append(f"stopped: {data['message']}")
+    lines.append(f"report: demcal report {data['out_dir']}")
+    click.echo("\n".join(lines))
 
 
 @cli.command()

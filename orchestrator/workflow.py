@@ -361,6 +361,28 @@ class CalibrationConfig(Strict):
         return self
 
 
+class StageConfig(Strict):
+    """One step of the staged procedure (chapter Figure 1.6).
+
+    ``density``: solve the particle density from the stage's bulk_density experiment.
+    ``direct``: a direct-measurement test (DMA) gives a parameter its target's value;
+    ``assign`` maps parameter -> measure (``{restitution: restitution}``), and the test
+    runs once at that value to show how the model reproduces it. ``factorial`` and
+    ``gsmc``: calibrate ``parameters`` (ranges from the workflow's ``parameters``) against
+    the stage's experiments; ``calibration`` holds that method's settings (levels,
+    budget, ...). ``validate``: run the experiments with the final values and judge each
+    targeted measure against its band. Values found in a stage are fixed for the next.
+    """
+
+    name: str = Field(min_length=1)
+    method: Literal["density", "direct", "factorial", "gsmc", "validate"]
+    experiments: list[str] = Field(min_length=1)
+    parameters: list[str] = Field(default_factory=list)
+    assign: dict[str, str] = Field(default_factory=dict)
+    calibration: dict[str, Any] = Field(default_factory=dict)
+    max_runs: int = Field(4, ge=1, description="density solver runs at most")
+
+
 class Workflow(Strict):
     schema_version: Literal[1]
     name: str = Field(min_length=1)
@@ -375,6 +397,7 @@ class Workflow(Strict):
     design: DesignConfig | None = None
     executor: ExecutorConfig = Field(default_factory=ExecutorConfig)
     calibration: CalibrationConfig | None = None
+    stages: list[StageConfig] | None = Field(None, min_length=1)
 
     @field_validator("output", mode="before")
     @classmethod
@@ -408,7 +431,63 @@ class Workflow(Strict):
             )
         if self.design is not None:
             self._check_design(self.design)
+        for k, stage in enumerate(self.stages or []):
+            self._check_stage(k, stage)
         return self
+
+    def _check_stage(self, k: int, stage: StageConfig) -> None:
+        where = f"stages[{k}]"
+        labels = [e.label for e in self.experiments]
+        names = [s.name for s in self.stages or []]
+        if names.count(stage.name) > 1:
+            raise ConfigError(f"{where}.name: {stage.name!r} is used twice", field=where)
+        for label in stage.experiments:
+            if label not in labels:
+                raise ConfigError(
+                    f"{where}.experiments: no experiment named {label!r}; the workflow has: "
+                    f"{', '.join(labels)}" + _did_you_mean(label, labels),
+                    field=f"{where}.experiments",
+                )
+        for name in stage.parameters:
+            if name not in self.parameters:
+                raise ConfigError(
+                    f"{where}.parameters: {name!r} has no range in parameters; give it "
+                    f"low/high there (ranged: {', '.join(self.parameters) or 'none'})",
+                    field=f"{where}.parameters",
+                )
+        if stage.method in ("factorial", "gsmc") and not stage.parameters:
+            raise ConfigError(
+                f"{where}.parameters: a {stage.method} stage needs free parameters",
+                field=f"{where}.parameters",
+            )
+        if stage.method == "direct":
+            if not stage.assign:
+                raise ConfigError(
+                    f"{where}.assign: a direct stage maps parameter -> measure, e.g. "
+                    "{restitution: restitution}",
+                    field=f"{where}.assign",
+                )
+            targeted = {
+                m for e in self.experiments if e.label in stage.experiments for m in e.targets
+            }
+            for parameter, measure in stage.assign.items():
+                if parameter not in PARAMETERS:
+                    raise ConfigError(
+                        f"{where}.assign.{parameter}: unknown parameter; known: "
+                        f"{', '.join(PARAMETERS)}",
+                        field=f"{where}.assign",
+                    )
+                if measure not in targeted:
+                    raise ConfigError(
+                        f"{where}.assign.{parameter}: measure {measure!r} has no target in "
+                        f"the stage's experiments (targeted: {', '.join(sorted(targeted))})",
+                        field=f"{where}.assign",
+                    )
+        if stage.calibration and stage.method not in ("factorial", "gsmc"):
+            raise ConfigError(
+                f"{where}.calibration: only factorial and gsmc stages take settings",
+                field=f"{where}.calibration",
+            )
 
     def _check_design(self, design: DesignConfig) -> None:
         """Design parameters are known, sampled ones have ranges, listed values are valid."""

@@ -1,0 +1,270 @@
+"""The staged calibration procedure (chapter Figure 1.6): density, direct measurements,
+bulk friction, validation, each stage fixing what it found for the stages after it.
+
+Every stage runs in ``OUT/stages/<name>/`` with a workflow of its own: the stage's
+experiments only, its free parameters only, and the values of earlier stages fixed.
+A finished stage writes ``stage.json`` stamped with the content hash of that workflow,
+so a rerun after a crash skips finished stages whose inputs did not change and resumes
+the unfinished one from its ledger.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from orchestrator.calibrate.objective import compare
+from orchestrator.errors import ConfigError
+from orchestrator.runspec import content_id
+from orchestrator.workflow import StageConfig, Workflow, load_workflow
+
+log = logging.getLogger(__name__)
+
+STAGES_DIR = "stages"
+STAGE_FILE = "stage.json"
+SUMMARY_FILE = "stages.json"
+
+
+@dataclass
+class StageResult:
+    name: str
+    method: str
+    verdict: str
+    values: dict[str, float]  # what this stage calibrated or assigned
+    fixed: dict[str, float]  # what earlier stages had fixed when it ran
+    details: dict[str, Any] = field(default_factory=dict)
+    out_dir: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class StagedCalibration:
+    out_dir: Path
+    stages: list[StageResult]
+    final: dict[str, float]
+    stopped_at: str | None = None
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.stopped_at is None
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "out_dir": str(self.out_dir),
+            "final_parameters": self.final,
+            "stopped_at": self.stopped_at,
+            "message": self.message,
+            "stages": [s.to_json() for s in self.stages],
+        }
+
+
+def stage_workflow(workflow: Workflow, stage: StageConfig, fixed: dict[str, float]) -> Workflow:
+    """The workflow one stage runs: its experiments, its free parameters, earlier values."""
+    data = workflow.model_dump(mode="json", exclude_unset=True)
+    data.pop("stages", None)
+    data.pop("design", None)
+    data["experiments"] = [
+        e
+        for e, config in zip(data["experiments"], workflow.experiments, strict=True)
+        if config.label in stage.experiments
+    ]
+    data["parameters"] = {
+        name: data["parameters"][name] for name in stage.parameters if name in data["parameters"]
+    }
+    data["calibration"] = (
+        {"method": stage.method, **stage.calibration}
+        if stage.method in ("factorial", "gsmc")
+        else None
+    )
+    if data["calibration"] is None:
+        data.pop("calibration")
+    data["name"] = f"{workflow.name}-{stage.name}"
+    sub = load_workflow(data)
+    return sub.with_values(fixed) if fixed else sub
+
+
+def run_stages(
+    source,
+    overrides: list[str] | None = None,
+    *,
+    out: Path | None = None,
+    executor: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    keep_going: bool = False,
+    stop: threading.Event | None = None,
+    on_progress=None,
+    handle_signals: bool = False,
+) -> StagedCalibration:
+    """Run the workflow's stages in order; stop at a ``no_overlap`` unless ``keep_going``."""
+    workflow = load_workflow(source, overrides)
+    if not workflow.stages:
+        raise ConfigError("stages: this workflow has none", field="stages")
+    out_dir = Path(out) if out is not None else workflow.output_dir
+    sweep_options = {
+        "executor": executor,
+        "workers": workers,
+        "scheduler": scheduler,
+        "stop": stop or threading.Event(),
+        "on_progress": on_progress,
+        "handle_signals": handle_signals,
+    }
+    fixed: dict[str, float] = {}
+    results: list[StageResult] = []
+    staged = StagedCalibration(out_dir, results, fixed)
+    for stage in workflow.stages:
+        sub = stage_workflow(workflow, stage, fixed)
+        stage_dir = out_dir / STAGES_DIR / stage.name
+        stamp = content_id(sub.model_dump(mode="json"))
+        result = _finished(stage_dir, stamp)
+        if result is None:
+            log.info("stage %s (%s) in %s", stage.name, stage.method, stage_dir)
+            result = RUNNERS[stage.method](sub, stage, dict(fixed), stage_dir, sweep_options)
+            if sweep_options["stop"].is_set():
+                staged.stopped_at, staged.message = stage.name, "stopped on request"
+                break
+            stage_dir.mkdir(parents=True, exist_ok=True)
+            (stage_dir / STAGE_FILE).write_text(
+                json.dumps({"inputs": stamp, **result.to_json()}, indent=2, default=float)
+            )
+        results.append(result)
+        fixed.update(result.values)
+        if result.verdict in ("no_overlap", "not_converged") and not keep_going:
+            staged.stopped_at = stage.name
+            staged.message = (
+                f"stage {stage.name} ({stage.method}): {result.verdict}"
+                f"{': ' + result.details['advice'] if result.details.get('advice') else ''}; "
+                "the later stages were not run: fix the targets or ranges, or rerun with "
+                "--keep-going to carry the compromise on"
+            )
+            break
+    staged.final = dict(fixed)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / SUMMARY_FILE).write_text(json.dumps(staged.to_json(), indent=2, default=float))
+    return staged
+
+
+def _finished(stage_dir: Path, stamp: str) -> StageResult | None:
+    path = stage_dir / STAGE_FILE
+    if not path.exists():
+        return None
+    data = json.loads(path.read_text())
+    if data.pop("inputs", None) != stamp:
+        return None
+    return StageResult(**data)
+
+
+# --- one runner per method ---------------------------------------------------------------
+
+
+def _density(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
+    from orchestrator.calibrate.density import calibrate_density
+
+    (label,) = stage.experiments[:1]
+    solution = calibrate_density(sub, experiment=label, out=stage_dir, max_runs=stage.max_runs)
+    return StageResult(
+        stage.name,
+        stage.method,
+        "converged" if solution.converged else "not_converged",
+        {"density": solution.density},
+        fixed,
+        {
+            "solution": solution.to_json(),
+            "advice": "" if solution.converged else solution.describe(),
+        },
+        str(stage_dir),
+    )
+
+
+def _measure_once(sub: Workflow, stage_dir: Path, options) -> dict[str, dict]:
+    """Run each experiment of ``sub`` once at its values; label -> ledger row."""
+    from orchestrator.sweep import run_sweep
+
+    report = run_sweep(sub, out=stage_dir, points=[{}], repeats=1, **options)
+    by_id = {row["id"]: row for row in report.rows}
+    from orchestrator.runspec import build_specs
+
+    return {spec.label: by_id.get(spec.run_id, {}) for spec in build_specs(sub)}
+
+
+def _judge(sub: Workflow, rows: dict[str, dict]) -> tuple[dict, bool]:
+    checks, all_inside = {}, True
+    for config in sub.experiments:
+        row = rows.get(config.label, {})
+        if row.get("status") != "complete":
+            checks[config.label] = {
+                "status": row.get("status", "missing"),
+                "failure": row.get("failure_reason"),
+            }
+            all_inside = False
+            continue
+        comparisons = {c.measure: c.to_json() for c in compare(row["measures"], config.targets)}
+        all_inside &= all(c["within"] for c in comparisons.values())
+        checks[config.label] = {
+            "status": "complete",
+            "targets": comparisons,
+            "measures": row["measures"],
+        }
+    return checks, all_inside
+
+
+def _direct(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
+    targets = {m: t for e in sub.experiments for m, t in e.targets.items()}
+    values = {parameter: targets[measure].value for parameter, measure in stage.assign.items()}
+    checks, inside = _judge(
+        sub.with_values(values), _measure_once(sub.with_values(values), stage_dir, options)
+    )
+    return StageResult(
+        stage.name,
+        stage.method,
+        "assigned",
+        values,
+        fixed,
+        {"reproduced": inside, "checks": checks},
+        str(stage_dir),
+    )
+
+
+def _calibrate(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
+    from orchestrator.campaign import calibrate
+
+    calibration = calibrate(sub, out=stage_dir, **options)
+    result = calibration.result
+    return StageResult(
+        stage.name,
+        stage.method,
+        result.verdict,
+        {name: result.parameters[name] for name in stage.parameters},
+        fixed,
+        {**result.to_json(), "files": [str(p) for p in calibration.files]},
+        str(stage_dir),
+    )
+
+
+def _validate(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
+    checks, inside = _judge(sub, _measure_once(sub, stage_dir, options))
+    return StageResult(
+        stage.name,
+        stage.method,
+        "pass" if inside else "fail",
+        {},
+        fixed,
+        {"checks": checks},
+        str(stage_dir),
+    )
+
+
+RUNNERS = {
+    "density": _density,
+    "direct": _direct,
+    "factorial": _calibrate,
+    "gsmc": _calibrate,
+    "validate": _validate,
+}
