@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from orchestrator.checks import final_frame_checks
 from orchestrator.deck import RenderedDeck, render
 from orchestrator.engine import Progress, run_engine
 from orchestrator.errors import Error, SimulationError
@@ -126,6 +127,9 @@ def execute(
         result.failure_kind, result.failure_reason = "measure_error", str(exc)
         write_result(run_dir, result)
         return result
+    checks = final_frame_checks(run_dir)
+    result.measures |= checks.measures
+    result.warnings += checks.warnings
     result.status = "complete"
     write_result(run_dir, result)
     return result
