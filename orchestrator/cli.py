@@ -410,6 +410,16 @@ def tell(workflow, overrides, state, params, measures, failed) -> None:
     click.echo(f"told: {count} result(s) in {state}", err=True)
 
 
+@cli.command()
+@out_arg
+def report(out: Path) -> None:
+    """Write OUT/report.html (self-contained) and OUT/summary.md/.json of a calibration."""
+    from orchestrator.report.html import write_report
+
+    for path in write_report(out):
+        click.echo(str(path))
+
+
 def _show_calibration(calibration, fmt: str) -> None:
     data = calibration.to_json()
     if fmt == "json":

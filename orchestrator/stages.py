@@ -27,6 +27,7 @@ log = logging.getLogger(__name__)
 STAGES_DIR = "stages"
 STAGE_FILE = "stage.json"
 SUMMARY_FILE = "stages.json"
+WORKFLOW_COPY = "workflow.json"
 
 
 @dataclass
@@ -116,6 +117,10 @@ def run_stages(
         "on_progress": on_progress,
         "handle_signals": handle_signals,
     }
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / WORKFLOW_COPY).write_text(
+        json.dumps(workflow.model_dump(mode="json", exclude_unset=True), indent=2)
+    )
     fixed: dict[str, float] = {}
     results: list[StageResult] = []
     staged = StagedCalibration(out_dir, results, fixed)

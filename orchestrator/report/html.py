@@ -1,0 +1,217 @@
+"""``demcal report OUT``: one self-contained HTML file (images embedded, opens offline),
+plus a short Markdown and JSON summary for scripts.
+
+It reads what the calibration wrote, never runs anything: the staged summary
+(``stages.json`` and each ``stages/<name>/stage.json``) or a single calibration
+(``calibration/calibration.json``), the figures beside them, the run ledgers for the
+run statistics, and any figure under ``fidelity/``.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import sqlite3
+from collections import Counter
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from orchestrator.errors import ConfigError
+
+REPORT_NAME = "report.html"
+SUMMARY_MD = "summary.md"
+SUMMARY_JSON = "summary.json"
+LEDGER_NAME = "ledger.sqlite"
+TEMPLATE_NAME = "report.html.j2"
+
+
+def write_report(out_dir: str | Path) -> list[Path]:
+    out_dir = Path(out_dir)
+    sections = _sections(out_dir)
+    if not sections:
+        raise ConfigError(
+            f"{out_dir}: nothing to report: no stages.json and no calibration/calibration.json"
+            " (run demcal calibrate first)"
+        )
+    workflow = _workflow_copy(out_dir, sections)
+    final = _final(out_dir, sections)
+    statistics = _statistics([Path(s["dir"]) for s in sections])
+    context = {
+        "title": workflow.get("name", out_dir.name),
+        "generated": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "workflow_json": json.dumps(workflow, indent=2),
+        "material": workflow.get("material", {}),
+        "contact": workflow.get("contact", {}),
+        "sections": sections,
+        "final": final,
+        "statistics": statistics,
+        "fidelity": [_embed(p) for p in sorted((out_dir / "fidelity").glob("*.png"))],
+    }
+    html = _environment().get_template(TEMPLATE_NAME).render(**context)
+    paths = [out_dir / REPORT_NAME, out_dir / SUMMARY_MD, out_dir / SUMMARY_JSON]
+    paths[0].write_text(html)
+    summary = {
+        "workflow": context["title"],
+        "final_parameters": final["values"],
+        "uncertainty": final["extents"],
+        "stages": [
+            {
+                "name": s["name"],
+                "method": s["method"],
+                "verdict": s["verdict"],
+                "values": s["values"],
+            }
+            for s in sections
+        ],
+        "statistics": statistics,
+    }
+    paths[2].write_text(json.dumps(summary, indent=2, default=float))
+    paths[1].write_text(_markdown(summary))
+    return paths
+
+
+def _sections(out_dir: Path) -> list[dict[str, Any]]:
+    staged = out_dir / "stages.json"
+    if staged.exists():
+        data = json.loads(staged.read_text())
+        return [_stage_section(s) for s in data["stages"]]
+    single = out_dir / "calibration" / "calibration.json"
+    if single.exists():
+        result = json.loads(single.read_text())
+        return [
+            _stage_section(
+                {
+                    "name": "calibration",
+                    "method": result.get("method", "calibration"),
+                    "verdict": result["verdict"],
+                    "values": result["parameters"],
+                    "fixed": {},
+                    "details": result,
+                    "out_dir": str(out_dir),
+                }
+            )
+        ]
+    return []
+
+
+def _stage_section(stage: dict[str, Any]) -> dict[str, Any]:
+    directory = Path(stage["out_dir"])
+    details = stage.get("details", {})
+    figures = [_embed(p) for p in sorted((directory / "calibration").glob("*.png"))]
+    checks = []
+    for label, check in details.get("checks", {}).items():
+        for measure, c in check.get("targets", {}).items():
+            checks.append({"experiment": label, "measure": measure, **c})
+        if check.get("status") != "complete":
+            checks.append({"experiment": label, "measure": "-", "failure": check.get("failure")})
+    solution = details.get("solution")
+    return {
+        "name": stage["name"],
+        "method": stage["method"],
+        "verdict": stage["verdict"],
+        "values": stage.get("values", {}),
+        "fixed": stage.get("fixed", {}),
+        "extents": details.get("feasible_extent", {}),
+        "predicted": details.get("predicted", {}),
+        "advice": details.get("advice", ""),
+        "stop_reason": details.get("stop_reason", ""),
+        "checks": checks,
+        "density_runs": solution["runs"] if solution else [],
+        "figures": figures,
+        "dir": str(directory),
+    }
+
+
+def _workflow_copy(out_dir: Path, sections) -> dict:
+    for candidate in [out_dir / "workflow.json", out_dir / "calibration" / "workflow.json"] + [
+        Path(s["dir"]) / "calibration" / "workflow.json" for s in sections
+    ]:
+        if candidate.exists():
+            return json.loads(candidate.read_text())
+    return {}
+
+
+def _final(out_dir: Path, sections) -> dict[str, Any]:
+    values, extents = {}, {}
+    for s in sections:
+        values.update(s["values"])
+        extents.update({k: v for k, v in s["extents"].items() if k in s["values"]})
+    staged = out_dir / "stages.json"
+    if staged.exists():
+        data = json.loads(staged.read_text())
+        values = data.get("final_parameters", values)
+        stopped = data.get("message", "")
+    else:
+        stopped = ""
+    return {"values": values, "extents": extents, "stopped": stopped}
+
+
+def _statistics(directories: list[Path]) -> dict[str, Any]:
+    """Runs, failures by kind and CPU time over every ledger (or result file) found."""
+    statuses: Counter = Counter()
+    failures: Counter = Counter()
+    cpu = 0.0
+    for directory in directories:
+        ledger = directory / LEDGER_NAME
+        if ledger.exists():
+            with sqlite3.connect(f"file:{ledger}?mode=ro", uri=True) as db:
+                rows = db.execute("SELECT status, failure_kind, wall_time_s FROM runs").fetchall()
+        else:
+            rows = []
+            for result in directory.glob("runs/*/result.json"):
+                r = json.loads(result.read_text())
+                rows.append((r.get("status"), r.get("failure_kind"), r.get("wall_time_s")))
+        for status, kind, wall in rows:
+            statuses[status] += 1
+            if status == "failed":
+                failures[kind or "unknown"] += 1
+            cpu += wall or 0.0
+    return {
+        "runs": sum(statuses.values()),
+        "by_status": dict(statuses),
+        "failures_by_kind": dict(failures),
+        "cpu_time_s": cpu,
+    }
+
+
+def _embed(path: Path) -> dict[str, str]:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return {"name": path.name, "src": f"data:image/png;base64,{data}"}
+
+
+def _markdown(summary: dict) -> str:
+    lines = [
+        f"# {summary['workflow']}",
+        "",
+        "| stage | method | verdict | values |",
+        "| --- | --- | --- | --- |",
+    ]
+    for s in summary["stages"]:
+        values = ", ".join(f"{k}={v:.4g}" for k, v in s["values"].items()) or "-"
+        lines.append(f"| {s['name']} | {s['method']} | {s['verdict']} | {values} |")
+    lines += ["", "Final parameters:", ""]
+    for name, value in summary["final_parameters"].items():
+        extent = summary["uncertainty"].get(name)
+        span = f" (feasible {extent[0]:.4g} .. {extent[1]:.4g})" if extent else ""
+        lines.append(f"- {name} = {value:.4g}{span}")
+    st = summary["statistics"]
+    lines += [
+        "",
+        f"{st['runs']} runs, failures {st['failures_by_kind'] or 'none'}, "
+        f"CPU time {st['cpu_time_s']:.0f} s",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(Path(__file__).parent)),
+        undefined=jinja2.StrictUndefined,
+        autoescape=True,
+    )
+    env.filters["num"] = lambda v: f"{v:.4g}" if isinstance(v, int | float) else str(v)
+    return env
