@@ -10,12 +10,15 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from orchestrator.deck import FINAL_DUMP
 from orchestrator.errors import ReadError
 from orchestrator.io import read_dump
 from orchestrator.measures.overlap import max_overlap_ratio, overlap_warning
+
+if TYPE_CHECKING:
+    from orchestrator.runspec import RunSpec
 
 log = logging.getLogger(__name__)
 
@@ -29,9 +32,17 @@ class FrameChecks:
     warnings: list[str] = field(default_factory=list)
 
 
-def final_frame_checks(run_dir: Path) -> FrameChecks:
-    """The generic measures and warnings of a run's final frame (nothing if it has none)."""
+def final_frame_checks(run_dir: Path, spec: RunSpec | None = None) -> FrameChecks:
+    """The generic measures and warnings of a run's final frame (nothing if it has none).
+
+    Multi-sphere clumps are left out: the final dump holds their spheres without a body
+    id, and spheres of one clump overlap by construction.
+    """
     checks = FrameChecks()
+    shape = getattr(spec.material, "shape", "sphere") if spec is not None else "sphere"
+    if shape != "sphere":
+        log.debug("%s: %s clumps, no overlap check", run_dir, shape)
+        return checks
     try:
         frame = read_dump(Path(run_dir) / FINAL_DUMP)
     except ReadError as exc:

@@ -127,7 +127,7 @@ def execute(
         result.failure_kind, result.failure_reason = "measure_error", str(exc)
         write_result(run_dir, result)
         return result
-    checks = final_frame_checks(run_dir)
+    checks = final_frame_checks(run_dir, spec)
     result.measures |= checks.measures
     result.warnings += checks.warnings
     result.status = "complete"

@@ -88,3 +88,13 @@ def test_every_run_gets_the_ratio_and_a_flag_above_five_percent(tmp_path, spacin
 def test_a_run_without_a_final_frame_gets_no_check(tmp_path):
     checks = final_frame_checks(tmp_path)
     assert checks.measures == {} and checks.warnings == []
+
+
+def test_clumps_are_not_checked_their_spheres_overlap_by_construction(tmp_path):
+    from types import SimpleNamespace
+
+    write_dump(tmp_path / "final.dump", lattice(1.0e-3, 1e-3, n=2))
+    clumps = SimpleNamespace(material=SimpleNamespace(shape="tri_pyramid"))
+    spheres = SimpleNamespace(material=SimpleNamespace(shape="sphere"))
+    assert final_frame_checks(tmp_path, clumps).measures == {}
+    assert final_frame_checks(tmp_path, spheres).warnings
