@@ -6,6 +6,7 @@ from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment
 from orchestrator.experiments.bulk_density import BulkDensity
 from orchestrator.experiments.confined_compression import ConfinedCompression
+from orchestrator.experiments.direct_shear import DirectShear
 from orchestrator.experiments.drop_test import DropTest
 from orchestrator.experiments.funnel import Funnel
 from orchestrator.experiments.inclined_wall import InclinedWall
@@ -22,6 +23,7 @@ REGISTRY: dict[str, Experiment] = {
         DropTest(),
         InclinedWall(),
         ConfinedCompression(),
+        DirectShear(),
     )
 }
 

@@ -319,3 +319,48 @@ def heap_photo(
     if blur:
         image = cv2.GaussianBlur(image, (blur | 1, blur | 1), 0)
     return image
+
+
+def shear_curve(
+    peak: float,
+    residual: float,
+    normal: float,
+    *,
+    peak_at: float = 0.003,
+    travel: float = 0.0075,
+    rise: float = 2e-4,
+    samples: int = 300,
+    noise: float = 0.0,
+    seed: int = 9,
+) -> dict[str, np.ndarray]:
+    """Shear stress rising linearly to ``peak`` at ``peak_at`` then falling linearly to
+    ``residual`` at ``peak_at + travel / 4`` and staying there, at a constant normal
+    stress; the lid rises linearly by ``rise``."""
+    s = np.linspace(0.0, travel, samples)
+    fall_end = peak_at + travel / 4
+    tau = np.where(
+        s <= peak_at,
+        peak * s / peak_at,
+        np.where(
+            s <= fall_end, peak + (residual - peak) * (s - peak_at) / (fall_end - peak_at), residual
+        ),
+    )
+    tau = tau + noise * np.random.default_rng(seed).standard_normal(samples)
+    return {
+        "shear": s,
+        "tau": tau,
+        "normal": np.full(samples, normal),
+        "lid": 0.04 + rise * s / travel,
+    }
+
+
+def synthetic_outputs_direct_shear(spec) -> dict[str, np.ndarray]:
+    """Cells on the line tau = c + sigma tan(phi) (30 deg, 100 Pa), residual 80 %."""
+    slope = np.tan(np.radians(30.0))
+    out: dict[str, np.ndarray] = {}
+    for k, sigma in enumerate(spec.geometry.normal_stresses, start=1):
+        peak = 100.0 + sigma * slope
+        curve = shear_curve(peak, 0.8 * peak, sigma)
+        out["shear"] = curve["shear"]
+        out |= {f"tau_{k}": curve["tau"], f"normal_{k}": curve["normal"], f"lid_{k}": curve["lid"]}
+    return out

@@ -1,0 +1,75 @@
+"""Direct shear on the real engine: friction angle and cohesion respond to the contacts."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orchestrator.deck import render_text
+from orchestrator.io import read_dump
+from orchestrator.runspec import build_specs
+from orchestrator.workflow import load_workflow
+from tests.conftest import REPO
+from tests.smoke.cli_run import run_workflow
+
+pytestmark = pytest.mark.engine
+
+SMOKE = REPO / "workflows" / "direct_shear_smoke.yaml"
+#: label -> overrides; SJKR at 1e5 J/m3 (3e5 makes epsd2 spin up during the fill).
+CASES = {
+    "mu0.2": ["sliding_friction=0.2"],
+    "mu0.7": ["sliding_friction=0.7"],
+    "mu0.2+sjkr": [
+        "sliding_friction=0.2",
+        "contact.cohesion_model=sjkr",
+        "contact.cohesion_energy_density=1e5",
+    ],
+}
+
+
+@pytest.fixture(scope="module")
+def boxes(tmp_path_factory) -> dict[str, dict]:
+    return {
+        label: run_workflow(SMOKE, tmp_path_factory.mktemp(label.replace("+", "_")), *values)[0]
+        for label, values in CASES.items()
+    }
+
+
+def test_friction_angle_rises_with_sliding_friction(boxes):
+    low = boxes["mu0.2"]["measures"]["internal_friction_angle_deg"]
+    high = boxes["mu0.7"]["measures"]["internal_friction_angle_deg"]
+    assert 15.0 < low < high - 4.0 < 60.0, f"mu 0.2: {low:.1f} deg, mu 0.7: {high:.1f} deg"
+
+
+def test_cohesion_is_small_without_a_cohesion_model(boxes):
+    for label in ("mu0.2", "mu0.7"):
+        m = boxes[label]["measures"]
+        assert abs(m["cohesion_pa"]) < 0.2 * np.mean(m["peak_shear_stress_pa"]), m
+
+
+def test_sjkr_raises_the_measured_cohesion(boxes):
+    dry = boxes["mu0.2"]["measures"]["cohesion_pa"]
+    wet = boxes["mu0.2+sjkr"]["measures"]["cohesion_pa"]
+    assert wet > dry + 200.0, f"without SJKR {dry:.0f} Pa, with {wet:.0f} Pa"
+
+
+def test_the_normal_stress_at_the_shear_plane_follows_the_lid_load(boxes):
+    for entry in boxes.values():
+        sigma = entry["measures"]["normal_stress_pa"]
+        assert sigma == sorted(sigma)
+        assert sigma[0] > 1000.0  # the lid load plus the upper half's weight
+        assert all(abs(d) < 0.002 for d in entry["measures"]["dilatancy_m"])
+
+
+def test_every_particle_stays_in_its_cell(boxes):
+    spec = build_specs(load_workflow(SMOKE))[0]
+    _, scene, _ = render_text(spec)
+    cells = scene.variables["cells"]
+    for entry in boxes.values():
+        frame = read_dump(Path(entry["run_dir"]) / "final.dump")
+        assert len(frame) == len(cells) * scene.variables["particles"]
+        y = frame.positions[:, 1]
+        for cell in cells:
+            inside = (y > cell["yband_lo"]) & (y < cell["yband_hi"])
+            assert inside.sum() == scene.variables["particles"]
+        assert frame.positions[:, 2].min() > 0

@@ -1,0 +1,28 @@
+# Direct shear for CI: three cells 8 diameters wide and high (~600 particles each),
+# consolidated under 1, 2 and 3 kPa and sheared by 15 % of the width at 0.05 m/s.
+schema_version: 1
+name: direct-shear-smoke
+engine: {executable: liggghts, timeout_s: 600}
+material:
+  radius: 0.0025              # m
+  density: 2500               # kg/m3
+  youngs_modulus: 5.0e6       # Pa
+  poisson_ratio: 0.3
+contact:
+  sliding_friction: 0.5
+  rolling_friction: 0.1
+  rolling_model: epsd2
+  restitution: 0.5
+  wall_sliding_friction: 0.3
+  wall_rolling_friction: 0.1
+fidelity: {timestep_fraction: 0.2}
+parameters:
+  sliding_friction: {low: 0.1, high: 0.9}
+experiments:
+  - kind: direct_shear
+    geometry:
+      width_diameters: 8
+      height_diameters: 8
+      normal_stresses: [1000.0, 2000.0, 3000.0]
+      shear_speed: 0.05
+output: runs/direct-shear-smoke
