@@ -89,18 +89,6 @@ def stl_text(triangles: np.ndarray, name: str = "rig") -> str:
     return buffer.getvalue().decode("ascii")
 
 
-def rectangle(origin, edge_u, edge_v) -> np.ndarray:
-    """Triangles (2, 3, 3) of the parallelogram spanned by ``edge_u`` and ``edge_v``."""
-    o = np.asarray(origin, dtype=float)
-    u, v = np.asarray(edge_u, dtype=float), np.asarray(edge_v, dtype=float)
-    return np.asarray([(o, o + u, o + u + v), (o, o + u + v, o + v)])
-
-
-def horizontal_rectangle(x_min: float, x_max: float, y_min: float, y_max: float, z: float):
-    """Triangles of the horizontal rectangle ``[x_min, x_max] x [y_min, y_max]`` at ``z``."""
-    return rectangle((x_min, y_min, z), (x_max - x_min, 0.0, 0.0), (0.0, y_max - y_min, 0.0))
-
-
 def slotted_plate(
     x_min: float,
     x_max: float,
@@ -113,7 +101,7 @@ def slotted_plate(
     """A horizontal plate at ``z`` with a slot ``slot_min < x < slot_max`` across its depth.
 
     The middle plate of a draw-down test; the slot's cover (the trapdoor) is
-    ``horizontal_rectangle(slot_min, slot_max, y_min, y_max, z)``.
+    ``plate(slot_min, slot_max, y_min, y_max, z)``.
     """
     if not x_min < slot_min < slot_max < x_max:
         raise ValueError(
@@ -122,8 +110,8 @@ def slotted_plate(
         )
     return np.concatenate(
         [
-            horizontal_rectangle(x_min, slot_min, y_min, y_max, z),
-            horizontal_rectangle(slot_max, x_max, y_min, y_max, z),
+            plate(x_min, slot_min, y_min, y_max, z),
+            plate(slot_max, x_max, y_min, y_max, z),
         ]
     )
 

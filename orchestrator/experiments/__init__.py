@@ -7,6 +7,7 @@ from orchestrator.experiments.base import Experiment
 from orchestrator.experiments.bulk_density import BulkDensity
 from orchestrator.experiments.confined_compression import ConfinedCompression
 from orchestrator.experiments.direct_shear import DirectShear
+from orchestrator.experiments.draw_down import DrawDown
 from orchestrator.experiments.drop_test import DropTest
 from orchestrator.experiments.funnel import Funnel
 from orchestrator.experiments.inclined_wall import InclinedWall
@@ -24,6 +25,7 @@ REGISTRY: dict[str, Experiment] = {
         InclinedWall(),
         ConfinedCompression(),
         DirectShear(),
+        DrawDown(),
     )
 }
 

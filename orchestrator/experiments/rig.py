@@ -20,6 +20,8 @@ from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKIN
 from orchestrator.io import ParticleFrame, read_dump, read_series
 
 SERIES_FILE = "series.txt"
+#: What a deck that deletes particles writes at its end: the deleted count and mass.
+TALLY_FILE = "tally.txt"
 
 
 @dataclass(frozen=True)

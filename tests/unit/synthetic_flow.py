@@ -123,3 +123,70 @@ def synthetic_outputs_draw_down(spec) -> FrameSeries:
     time, passed = discharge_series(0.5, float(heap.masses.sum()))
     total = float(frame.masses.sum())
     return FrameSeries(frame, {"elapsed": time, "mass_upper": total - passed, "mass_lower": passed})
+
+
+def synthetic_outputs_shear_box(spec):
+    """A 50 deg failure surface rising from the gate to the back wall, 40 particles deleted."""
+    from orchestrator.experiments.shear_box import ShearBoxOutputs, layout
+
+    lay = layout(spec)
+    y = (-lay.depth / 2, lay.depth / 2)
+    surface = wedge_surface(50.0, lay.length, 0.0, lay.fill_height)
+    frame = slab_bed(surface, (0.0, lay.length), y, 0.0, radius=spec.material.max_radius)
+    remaining = float(frame.masses.sum())
+    time, left = discharge_series(0.5, remaining)
+    series = {"elapsed": time, "mass_box": 2 * remaining - left, "deleted_mass": left}
+    tally = {"deleted": np.array([40.0]), "deleted_mass": np.array([left[-1]])}
+    return ShearBoxOutputs(frame, series, tally)
+
+
+def packed_box(x_range, y_range, z_range, *, radius=0.0025, density=2500.0, seed=9):
+    """Spheres on a jittered cubic lattice of spacing 2.2 r: solid fraction
+    ``LATTICE_PACKING`` (they do not touch, so no volume is counted twice)."""
+    rng = np.random.default_rng(seed)
+    step = 2.2 * radius
+    axes = [
+        np.arange(lo + step / 2, hi - step / 2 + 1e-12, step)
+        for lo, hi in (x_range, y_range, z_range)
+    ]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    grid += rng.uniform(-0.05 * radius, 0.05 * radius, grid.shape)
+    mass = density * 4.0 / 3.0 * np.pi * radius**3
+    return ParticleFrame.from_arrays(grid, radius, masses=np.full(len(grid), mass))
+
+
+LATTICE_PACKING = 4.0 / 3.0 * np.pi / 2.2**3
+
+
+def synthetic_outputs_discharge(spec):
+    """A cubic-packed bed at opening; dead-zone wedges of 35 deg left in the corners; a
+    steady 0.2 kg/s discharge."""
+    from orchestrator.experiments.discharge import DischargeOutputs, layout
+
+    lay = layout(spec)
+    r = spec.material.max_radius
+    half = lay.bin_width / 2
+    across = (-half, half)
+    opened = packed_box(
+        across, across, (0.0, lay.fill_height), radius=r, density=spec.material.density
+    )
+    toe = lay.orifice_diameter / 2 + 2 * r
+    dead = [
+        slab_bed(
+            wedge_surface(35.0, sign * toe, sign * half, lay.fill_height),
+            tuple(sorted((sign * toe, sign * half))),
+            across,
+            radius=r,
+            seed=seed,
+        )
+        for sign, seed in ((-1, 1), (1, 2))
+    ]
+    frame = merged(*dead)
+    initial = float(opened.masses.sum())
+    time, passed = discharge_series(0.2, initial - float(frame.masses.sum()))
+    series = {"elapsed": time, "mass_bin": initial - passed, "deleted_mass": passed}
+    tally = {
+        "deleted": np.array([len(opened) - len(frame)], dtype=float),
+        "deleted_mass": passed[-1:],
+    }
+    return DischargeOutputs(opened, frame, series, tally)
