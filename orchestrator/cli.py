@@ -213,13 +213,30 @@ def measure_photo(image: Path, px_per_m: float | None, roi: str | None, fmt: str
 out_arg = click.argument("out", type=click.Path(file_okay=False, exists=True, path_type=Path))
 
 
+def executor_opts(command):
+    """--workers, --executor, --scheduler and --out, for every command that launches runs."""
+    for option in reversed(
+        [
+            click.option(
+                "--workers", type=click.IntRange(min=1), default=None, help="Runs at a time."
+            ),
+            click.option(
+                "--executor", "executor_kind", type=click.Choice(["local", "dask"]), default=None
+            ),
+            click.option(
+                "--scheduler", metavar="ADDRESS", default=None, help="A running Dask scheduler."
+            ),
+            click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None),
+        ]
+    ):
+        command = option(command)
+    return command
+
+
 @cli.command()
 @workflow_arg
 @set_opt
-@click.option("--workers", type=click.IntRange(min=1), default=None, help="Runs at a time.")
-@click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default=None)
-@click.option("--scheduler", metavar="ADDRESS", default=None, help="A running Dask scheduler.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@executor_opts
 @click.option("--retry-failed", is_flag=True, help="Run the failed runs again too.")
 @format_opt
 def sweep(workflow, overrides, workers, executor_kind, scheduler, out, retry_failed, fmt):
@@ -288,10 +305,7 @@ def results(out: Path, fmt: str, aggregate: bool, output: Path | None) -> None:
 @cli.command()
 @workflow_arg
 @set_opt
-@click.option("--workers", type=click.IntRange(min=1), default=None, help="Runs at a time.")
-@click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default=None)
-@click.option("--scheduler", metavar="ADDRESS", default=None, help="A running Dask scheduler.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@executor_opts
 @click.option("--keep-going", is_flag=True, help="Staged: go on after a no_overlap stage.")
 @format_opt
 def calibrate(workflow, overrides, workers, executor_kind, scheduler, out, keep_going, fmt):
