@@ -5,6 +5,7 @@ from __future__ import annotations
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment
 from orchestrator.experiments.bulk_density import BulkDensity
+from orchestrator.experiments.cone import Cone
 from orchestrator.experiments.confined_compression import ConfinedCompression
 from orchestrator.experiments.direct_shear import DirectShear
 from orchestrator.experiments.draw_down import DrawDown
@@ -20,6 +21,7 @@ REGISTRY: dict[str, Experiment] = {
         LiftingCylinder(),
         RotatingDrum(),
         Funnel(),
+        Cone(),
         BulkDensity(),
         DropTest(),
         InclinedWall(),

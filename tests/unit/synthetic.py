@@ -364,3 +364,73 @@ def synthetic_outputs_direct_shear(spec) -> dict[str, np.ndarray]:
         out["shear"] = curve["shear"]
         out |= {f"tau_{k}": curve["tau"], f"normal_{k}": curve["normal"], f"lid_{k}": curve["lid"]}
     return out
+
+
+def crater_bed(
+    angle_deg: float,
+    *,
+    wall_radius: float = 0.05,
+    orifice_radius: float = 0.02,
+    fill_height: float = 0.06,
+    radius: float = 0.0025,
+    wall_column: bool = True,
+    points: int = 30000,
+    noise: float = 0.2,
+    seed: int = 11,
+) -> ParticleFrame:
+    """What a drained cylinder holds: a layer on the base from the orifice edge rising at
+    ``angle_deg`` towards the wall (tops on the line, scattered by ``noise`` particle
+    radii), capped at ``fill_height``, plus
+    (``wall_column``) a one-particle layer standing against the wall up to the fill
+    height, as wall friction leaves it in the engine."""
+    rng = np.random.default_rng(seed)
+    slope = np.tan(np.radians(angle_deg))
+    d = 2 * radius
+
+    def surface(rho):
+        return np.minimum(d + (rho - orifice_radius - radius) * slope, fill_height)
+
+    rho = rng.uniform(orifice_radius + radius, wall_radius - radius, points)
+    theta = rng.uniform(0, 2 * np.pi, points)
+    surface_layer = rng.random(points) < 0.5
+    z = np.where(
+        surface_layer,
+        surface(rho) - radius + rng.normal(0.0, noise * radius, points),
+        radius + rng.random(points) * np.maximum(surface(rho) - 2 * radius, 0.0),
+    )
+    parts = [np.column_stack([rho * np.cos(theta), rho * np.sin(theta), z])]
+    if wall_column:
+        ring = np.arange(0, 2 * np.pi, d / wall_radius)
+        heights = np.arange(radius, fill_height - radius, d)
+        phi, h = np.meshgrid(ring, heights)
+        r_col = wall_radius - radius
+        column = [r_col * np.cos(phi.ravel()), r_col * np.sin(phi.ravel()), h.ravel()]
+        parts.append(np.column_stack(column))
+    return with_masses(ParticleFrame.from_arrays(np.concatenate(parts), radius))
+
+
+def synthetic_outputs_cone(spec):
+    """A 40 deg crater in the spec's cylinder; 60 % of the particles were deleted."""
+    from orchestrator.experiments.cone import layout
+    from orchestrator.experiments.rig import FrameSeries
+
+    lay = layout(spec)
+    frame = crater_bed(
+        40.0,
+        wall_radius=lay.wall_radius,
+        orifice_radius=lay.orifice_radius,
+        fill_height=lay.fill_height,
+        radius=spec.material.max_radius,
+    )
+    deleted = round(1.5 * len(frame))
+    elapsed = np.arange(1, 101) * 0.01
+    passed = np.minimum(elapsed / 0.5, 1.0)
+    series = {
+        "elapsed": elapsed,
+        "mass_cylinder": frame.masses.sum() * (1 + 1.5 * (1 - passed)),
+        "n_cylinder": np.round(len(frame) + deleted * (1 - passed)),
+        "n_falling": np.zeros(100),
+        "n_sink": np.zeros(100),
+        "deleted": np.round(deleted * passed),
+    }
+    return FrameSeries(frame, series)
