@@ -185,3 +185,15 @@ def plate(x_lo: float, x_hi: float, y_lo: float, y_hi: float, z: float) -> np.nd
 def _quad(a, b, c, d) -> list:
     """Two triangles of the planar quadrilateral a-b-c-d."""
     return [(a, b, c), (a, c, d)]
+
+
+def cone(radius: float, z_apex: float, z_base: float, segments: int = 64) -> np.ndarray:
+    """The side surface of a cone on the z axis, apex at ``z_apex`` and base circle of
+    ``radius`` at ``z_base``: a fan of triangles with no degenerate one at the apex."""
+    theta = np.linspace(0.0, 2.0 * np.pi, segments + 1)
+    x, y = radius * np.cos(theta), radius * np.sin(theta)
+    apex = (0.0, 0.0, z_apex)
+    return np.asarray(
+        [(apex, (x[i], y[i], z_base), (x[i + 1], y[i + 1], z_base)) for i in range(segments)],
+        dtype=float,
+    )

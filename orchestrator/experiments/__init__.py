@@ -13,6 +13,7 @@ from orchestrator.experiments.drop_test import DropTest
 from orchestrator.experiments.funnel import Funnel
 from orchestrator.experiments.inclined_wall import InclinedWall
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
+from orchestrator.experiments.penetration import Penetration
 from orchestrator.experiments.rotating_drum import RotatingDrum
 
 REGISTRY: dict[str, Experiment] = {
@@ -27,6 +28,7 @@ REGISTRY: dict[str, Experiment] = {
         InclinedWall(),
         ConfinedCompression(),
         DirectShear(),
+        Penetration(),
         DrawDown(),
     )
 }

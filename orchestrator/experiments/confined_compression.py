@@ -17,20 +17,14 @@ from typing import Any, ClassVar
 
 from pydantic import Field, model_validator
 
-from orchestrator.deck import GRAVITY, Scene, mean_particle_volume, steps
+from orchestrator.deck import Scene, steps
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import (
-    Experiment,
-    Geometry,
-    free_fall_time,
-    particles_across_warning,
-)
-from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
+from orchestrator.experiments.base import Experiment, Geometry
+from orchestrator.experiments.cylinder_bed import cylinder_bed
 from orchestrator.io import read_series
 from orchestrator.measures.compression import compression_curve
-from orchestrator.rigs import annulus, open_cylinder, stl_text
+from orchestrator.rigs import annulus, stl_text
 
-CYLINDER_FILE = "cylinder.stl"
 PISTON_FILE = "piston.stl"
 SERIES_FILE = "compression.txt"
 
@@ -76,55 +70,27 @@ class ConfinedCompression(Experiment):
         g: ConfinedCompressionGeometry = spec.geometry
         r_max = spec.material.max_radius
         diameter = g.diameter_diameters * 2.0 * r_max
-        radius = diameter / 2.0
         bed_height = g.fill_aspect * diameter
-        solid_volume = math.pi * radius**2 * bed_height * BED_PACKING
-        particles = math.ceil(solid_volume / mean_particle_volume(spec.material))
-        fill_radius = radius - 1.05 * r_max
-        insert_zlo = 1.05 * r_max
-        insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
-        cylinder_height = insert_zhi + 2.0 * r_max
-        area = math.pi * radius**2
+        variables, files, warnings = cylinder_bed(spec, dt, diameter, bed_height)
+        radius = variables["cylinder_radius"]
         travel_cap = g.max_strain * bed_height
         sample_steps = steps(1e-3 / g.samples_per_mm / g.piston_speed, dt)
-        check_steps = sample_steps
-        warnings = [
-            w
-            for w in (
-                particles_across_warning("diameter", diameter, 2.0 * r_max),
-                particles_across_warning("bed height", bed_height, 2.0 * r_max),
-            )
-            if w
-        ]
-        fill_time = 2.0 * free_fall_time(insert_zhi) + 0.05
-        outer = radius + 2.0 * r_max
-        variables: dict[str, Any] = {
-            "box": [-outer, outer, -outer, outer, -2.0 * r_max, cylinder_height + 4.0 * r_max],
-            "skin": r_max,
-            "cylinder_file": CYLINDER_FILE,
+        checks = math.ceil(steps(travel_cap / g.piston_speed, dt) / sample_steps)
+        variables |= {
             "piston_file": PISTON_FILE,
             "series_file": SERIES_FILE,
-            "fill_radius": fill_radius,
-            "insert_zlo": insert_zlo,
-            "insert_zhi": insert_zhi,
-            "particles": particles,
-            "fill_min_steps": steps(fill_time, dt),
-            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * cylinder_height) + 1.0,
             "piston_clearance": 0.1 * r_max,
             "piston_speed": g.piston_speed,
-            "piston_area": area,
+            "piston_area": math.pi * radius**2,
             "max_stress": g.max_stress,
             "sample_steps": sample_steps,
-            "check_steps": check_steps,
-            "load_checks": math.ceil(steps(travel_cap / g.piston_speed, dt) / check_steps),
-            "unload_checks": math.ceil(steps(travel_cap / g.piston_speed, dt) / check_steps),
+            "check_steps": sample_steps,
+            "load_checks": checks,
+            "unload_checks": checks,
             "unloaded_stress": 0.01 * g.max_stress,
         }
-        files = {
-            CYLINDER_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder"),
-            # The piston clears the wall by a tenth of a radius: no particle fits past it.
-            PISTON_FILE: stl_text(annulus(0.0, radius - 0.1 * r_max, 0.0), "piston"),
-        }
+        # The piston clears the wall by a tenth of a radius: no particle fits past it.
+        files[PISTON_FILE] = stl_text(annulus(0.0, radius - 0.1 * r_max, 0.0), "piston")
         return Scene(variables=variables, files=files, warnings=warnings)
 
     def read(self, run_dir: Path) -> dict[str, Any]:

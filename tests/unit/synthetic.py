@@ -366,6 +366,18 @@ def synthetic_outputs_direct_shear(spec) -> dict[str, np.ndarray]:
     return out
 
 
+def penetration_series(gradient: float, *, depth: float = 0.03, samples: int = 300):
+    """A rod force growing linearly with depth, ``gradient`` N/m, from zero at the surface."""
+    d = np.linspace(0.0, depth, samples)
+    return {"depth": d, "force": gradient * d}
+
+
+def synthetic_outputs_penetration(spec) -> dict[str, np.ndarray]:
+    g = spec.geometry
+    bed_height = g.fill_aspect * g.diameter_diameters * 2.0 * spec.material.max_radius
+    return penetration_series(60.0, depth=g.depth_fraction * bed_height)
+
+
 def crater_bed(
     angle_deg: float,
     *,

@@ -1,0 +1,109 @@
+"""Penetration test (chapter Table 1.2 and §1.8: a cone-tipped rod pushed into a bed).
+
+A bed settles in an open cylinder; a rod with a conical tip starts with its tip at the
+top of the bed and is pushed down along the axis at a constant speed to ``depth_fraction``
+of the bed height. The vertical force on the rod is printed against the tip depth (the
+force-depth curve); the measures are the force at stated depths (averaged over half a
+particle diameter around each, single contacts make the curve jagged) and the slope of a
+straight line through the whole curve.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import Field
+
+from orchestrator.deck import Scene, steps
+from orchestrator.experiments.base import Experiment, Geometry, particles_across_warning
+from orchestrator.experiments.cylinder_bed import cylinder_bed
+from orchestrator.io import read_series
+from orchestrator.measures.penetration import penetration_curve
+from orchestrator.rigs import cone, open_cylinder, stl_text, translated
+
+ROD_FILE = "rod.stl"
+SERIES_FILE = "penetration.txt"
+
+
+class PenetrationGeometry(Geometry):
+    diameter_diameters: float = Field(
+        14.0, ge=6.0, le=100.0, description="cylinder inner diameter / particle diameter"
+    )
+    fill_aspect: float = Field(0.7, gt=0.2, le=3.0, description="settled bed height / diameter")
+    rod_diameters: float = Field(
+        4.0, ge=1.0, le=30.0, description="rod diameter / particle diameter"
+    )
+    cone_angle_deg: float = Field(60.0, ge=20.0, le=150.0, description="apex angle of the tip")
+    speed: float = Field(0.05, gt=0, le=1.0, description="m/s")
+    depth_fraction: float = Field(0.6, gt=0, le=0.9, description="final tip depth / bed height")
+    report_fractions: list[float] = Field(
+        [0.25, 0.5, 0.75, 1.0], min_length=1, description="stated depths / final depth"
+    )
+    samples_per_mm: float = Field(10.0, gt=0, description="force samples per mm of travel")
+
+
+class Penetration(Experiment):
+    kind = "penetration"
+    version = 1
+    template = "penetration.in.j2"
+    Geometry = PenetrationGeometry
+    measures: ClassVar[dict[str, str]] = {
+        "penetration_force_n": "N",
+        "penetration_depth_m": "m",
+        "max_force_n": "N",
+        "force_gradient_n_m": "N/m",
+    }
+
+    def scene(self, spec, dt: float) -> Scene:
+        g: PenetrationGeometry = spec.geometry
+        r_max = spec.material.max_radius
+        diameter = g.diameter_diameters * 2.0 * r_max
+        bed_height = g.fill_aspect * diameter
+        variables, files, warnings = cylinder_bed(spec, dt, diameter, bed_height)
+        rod_radius = g.rod_diameters * r_max
+        tip_height = rod_radius / math.tan(math.radians(g.cone_angle_deg / 2.0))
+        depth = g.depth_fraction * bed_height
+        shaft = depth + 4.0 * r_max
+        rod = np.concatenate(
+            [
+                cone(rod_radius, 0.0, tip_height),
+                translated(open_cylinder(rod_radius, shaft), (0.0, 0.0, tip_height)),
+            ]
+        )
+        files[ROD_FILE] = stl_text(rod, "rod")
+        rod_warning = particles_across_warning("rod diameter", 2.0 * rod_radius, 2.0 * r_max)
+        warnings += [rod_warning] if rod_warning else []
+        sample_steps = steps(1e-3 / g.samples_per_mm / g.speed, dt)
+        rod_top = tip_height + shaft
+        box = variables["box"]
+        box[5] = max(box[5], variables["insert_zhi"] + rod_top + 4.0 * r_max)
+        variables |= {
+            "box": box,
+            "rod_file": ROD_FILE,
+            "series_file": SERIES_FILE,
+            "rod_clearance": 0.1 * r_max,
+            "speed": g.speed,
+            "push_steps": steps(depth / g.speed, dt),
+            "sample_steps": sample_steps,
+        }
+        return Scene(variables=variables, files=files, warnings=warnings)
+
+    def read(self, run_dir: Path) -> dict[str, Any]:
+        return read_series(Path(run_dir) / SERIES_FILE)
+
+    def evaluate(self, outputs: dict[str, Any], spec) -> dict[str, Any]:
+        g: PenetrationGeometry = spec.geometry
+        bed_height = g.fill_aspect * g.diameter_diameters * 2.0 * spec.material.max_radius
+        depths = [f * g.depth_fraction * bed_height for f in g.report_fractions]
+        curve = penetration_curve(
+            outputs["depth"], outputs["force"], depths, window=spec.material.max_radius
+        )
+        return {
+            "penetration_force_n": curve.forces_n,
+            "penetration_depth_m": depths,
+            "max_force_n": curve.max_force_n,
+            "force_gradient_n_m": curve.gradient_n_m,
+        }
