@@ -113,6 +113,7 @@ def analyse(
     unique_extent: float = 0.2,
     blocked: Callable[[np.ndarray], np.ndarray] | None = None,
     resolution: int | None = None,
+    noise: Mapping[str, float] | None = None,
 ) -> Analysis:
     """The verdict of the targets over the whole parameter box."""
     if not targets:
@@ -139,7 +140,9 @@ def analyse(
             if not (bands.inside[a] & bands.inside[b] & open_points).any()
         ]
         unreachable = [n for n in targets if not (bands.inside[n] & open_points).any()]
-        advice = _no_overlap_advice(conflicts, unreachable, bands, targets, open_points)
+        advice = _no_overlap_advice(
+            conflicts, unreachable, bands, targets, open_points, noise or {}
+        )
         return Analysis(
             "no_overlap",
             best,
@@ -229,14 +232,22 @@ def _ambiguous_advice(space, targets, wide, parallel) -> str:
     )
 
 
-def _no_overlap_advice(conflicts, unreachable, bands, targets, open_points) -> str:
+def _no_overlap_advice(conflicts, unreachable, bands, targets, open_points, noise) -> str:
     parts = []
     for name in unreachable:
         values = bands.values[name][open_points]
+        scatter = noise.get(name, 0.0)
+        if scatter > values.max() - values.min():
+            remedy = (
+                f"but the runs scatter by about +-{scatter:.3g} around that surface, more "
+                "than it changes: repeat each set with more seeds (calibration.repeats) or "
+                "use more particles before trusting this"
+            )
+        else:
+            remedy = "widen the ranges or check the target"
         parts.append(
             f"{name} never reaches {targets[name].value:g} +- {targets[name].error:g} inside "
-            f"the parameter ranges (it spans {values.min():.4g} to {values.max():.4g}): "
-            "widen the ranges or check the target"
+            f"the parameter ranges (it spans {values.min():.4g} to {values.max():.4g}): {remedy}"
         )
     reachable_conflicts = [c for c in conflicts if not set(c) & set(unreachable)]
     if reachable_conflicts:

@@ -193,6 +193,7 @@ class Calibrator:
             widen=self.widen,
             unique_extent=self.unique_extent,
             blocked=self.blocked(),
+            noise={name: s.noise_std for name, s in surfaces.items()},
         )
 
     @property

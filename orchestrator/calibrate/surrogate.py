@@ -14,6 +14,12 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 
+#: Length scales (unit cube) below a tenth of the range are not identifiable from a
+#: calibration's few runs: a GP allowed them threads every noisy point with wiggles.
+MIN_LENGTH_SCALE = 0.1
+#: Noise variance floor, as a share of the measure's variance over the runs.
+MIN_NOISE = 1e-4
+
 
 class Surface:
     """A fitted surface: ``predict(unit_points) -> (mean, std)`` in the measure's units."""
@@ -27,8 +33,8 @@ class Surface:
         self.scale_ = float(y.std()) or 1.0
         dim = x_unit.shape[1]
         kernel = ConstantKernel(1.0, (1e-2, 1e2)) * Matern(
-            length_scale=np.full(dim, 0.3), length_scale_bounds=(2e-2, 1e2), nu=2.5
-        ) + WhiteKernel(1e-3, (1e-8, 1.0))
+            length_scale=np.full(dim, 0.3), length_scale_bounds=(MIN_LENGTH_SCALE, 1e2), nu=2.5
+        ) + WhiteKernel(1e-3, (MIN_NOISE, 1.0))
         self.model = GaussianProcessRegressor(
             kernel=kernel, normalize_y=False, n_restarts_optimizer=restarts, random_state=seed
         )

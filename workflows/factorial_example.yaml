@@ -1,0 +1,34 @@
+# Factorial example (chapter §1.7.2): sliding and rolling friction of 2.5 mm spheres from two
+# tests whose isolines cross: the lifting-cylinder angle answers to both frictions, the
+# rotating-drum dynamic angle mostly to sliding friction. Every combination of 4 levels
+# of each friction (32 smoke runs), a surface per measure, the bands overlaid, the
+# verdict; about five minutes on 2 cores.
+#   demcal calibrate workflows/factorial_example.yaml && demcal report runs/factorial-example
+schema_version: 1
+name: factorial-example
+engine: {executable: liggghts, timeout_s: 300}
+material:
+  radius: 0.0025              # m
+  density: 2500               # kg/m3
+  youngs_modulus: 5.0e6       # Pa
+  poisson_ratio: 0.3
+contact:
+  sliding_friction: 0.5
+  rolling_friction: 0.1
+  restitution: 0.5
+  wall_sliding_friction: 0.5
+  wall_rolling_friction: 0.1
+parameters:
+  sliding_friction: {low: 0.2, high: 0.8}
+  rolling_friction: {low: 0.02, high: 0.4}
+experiments:
+  - kind: lifting_cylinder
+    geometry: {particles: 500, fill_aspect: 0.6, lift_speed: 0.025}
+    targets: {aor_deg: {value: 27.0, error: 1.5}}
+  - kind: rotating_drum
+    geometry: {particles: 500, length: 0.035, froude: 9.0e-3, spin_up_revolutions: 0.15,
+               measure_revolutions: 0.2, frames: 6}
+    targets: {dynamic_aor_deg: {value: 34.0, error: 1.5}}
+calibration: {method: factorial, levels: 4}
+executor: {kind: local, workers: 2}
+output: runs/factorial-example
