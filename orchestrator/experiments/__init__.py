@@ -15,6 +15,7 @@ from orchestrator.experiments.inclined_wall import InclinedWall
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder
 from orchestrator.experiments.penetration import Penetration
 from orchestrator.experiments.rotating_drum import RotatingDrum
+from orchestrator.experiments.shear_box import ShearBox
 
 REGISTRY: dict[str, Experiment] = {
     e.kind: e
@@ -30,6 +31,7 @@ REGISTRY: dict[str, Experiment] = {
         DirectShear(),
         Penetration(),
         DrawDown(),
+        ShearBox(),
     )
 }
 

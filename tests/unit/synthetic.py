@@ -11,7 +11,15 @@ import numpy as np
 from orchestrator.io.frame import ParticleFrame
 
 # The box flow rigs' builders live in their own module.
-from tests.unit.synthetic_flow import synthetic_outputs_draw_down as synthetic_outputs_draw_down
+from tests.unit.synthetic_flow import (
+    synthetic_outputs_discharge as synthetic_outputs_discharge,
+)
+from tests.unit.synthetic_flow import (
+    synthetic_outputs_draw_down as synthetic_outputs_draw_down,
+)
+from tests.unit.synthetic_flow import (
+    synthetic_outputs_shear_box as synthetic_outputs_shear_box,
+)
 
 
 def cone_heap(
