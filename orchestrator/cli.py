@@ -434,6 +434,51 @@ def report(out: Path) -> None:
         click.echo(str(path))
 
 
+@cli.command()
+@workflow_arg
+@set_opt
+@click.option("--experiment", default=None, help="The experiment to ladder (its name).")
+@click.option("--seeds", type=click.IntRange(min=1), default=None, help="Seeds per rung.")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True)
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@click.option(
+    "--apply",
+    "apply_to",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Write a copy of WORKFLOW with the recommended fidelity here.",
+)
+@format_opt
+def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt):
+    """Run WORKFLOW's fidelity ladder with several seeds; table, charts, recommendation.
+
+    Writes OUT/fidelity/<experiment>/ (fidelity.csv, fidelity.json, charts); exits 130
+    when stopped (rerun to resume: finished runs are cached in OUT's ledger).
+    """
+    from orchestrator.fidelity import apply_recommendation, run_ladder
+
+    update, close = _rounds_bar()
+    try:
+        report = run_ladder(
+            workflow,
+            experiment,
+            overrides=list(overrides),
+            seeds=seeds,
+            out=out,
+            workers=workers,
+            on_progress=update,
+            handle_signals=True,
+        )
+    finally:
+        close()
+    if apply_to is not None and not report.stopped:
+        written = apply_recommendation(workflow, report, apply_to, list(overrides))
+        click.echo(f"wrote {written}", err=True)
+    click.echo(json.dumps(report.to_json(), indent=2) if fmt == "json" else report.describe())
+    if report.stopped:
+        raise SystemExit(130)
+
+
 def _show_calibration(calibration, fmt: str) -> None:
     data = calibration.to_json()
     if fmt == "json":

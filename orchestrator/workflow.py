@@ -383,6 +383,89 @@ class StageConfig(Strict):
     max_runs: int = Field(4, ge=1, description="density solver runs at most")
 
 
+#: The knobs of the default fidelity ladders (orchestrator/fidelity.py documents them).
+LADDER_KNOBS = ("particles", "youngs_modulus", "timestep_fraction", "settle_velocity", "speed")
+
+
+class FidelityRung(Strict):
+    """One rung of a fidelity ladder: overrides by dotted path on the whole workflow.
+
+    ``overrides`` maps a path to a value (``experiments.0.geometry.particles: 300``,
+    ``material.youngs_modulus: 2.0e7``); the path ``experiment.<...>`` means the ladder's
+    experiment. Rungs of one ``knob`` are compared with that knob's most faithful rung:
+    the one flagged ``reference``, else the one with most particles, the stiffest, the
+    smallest time step, the tightest settle threshold and the slowest speeds.
+    """
+
+    name: str = Field(min_length=1)
+    knob: str = Field("ladder", min_length=1)
+    overrides: dict[str, Any] = Field(min_length=1)
+    reference: bool = False
+
+    @field_validator("overrides", mode="before")
+    @classmethod
+    def _pairs(cls, value: Any) -> Any:
+        """Also accept a list of ``path=value`` strings, as ``--set`` takes them."""
+        if not isinstance(value, list):
+            return value
+        pairs = {}
+        for item in value:
+            key, sep, raw = str(item).partition("=")
+            if not sep or not key:
+                raise ValueError(f"an override is path=value, got {item!r}")
+            pairs[key] = yaml.safe_load(raw)
+        return pairs
+
+
+class FidelityLadderConfig(Strict):
+    """What ``demcal fidelity`` runs: a ladder of fidelities, each with ``seeds`` seeds.
+
+    ``rungs``: an explicit ladder. Without rungs, the default ladder of each of ``knobs``
+    (default: every knob that applies to the experiment). ``tolerance``: measure -> the
+    largest deviation from the most faithful rung that is acceptable, in the measure's
+    unit (``null``: report only); a measure without one is judged at its target's error,
+    else at ``relative_tolerance`` of the most faithful rung's value.
+    """
+
+    experiment: str | None = None
+    seeds: int = Field(3, ge=1)
+    knobs: list[Literal[LADDER_KNOBS]] | None = Field(None, min_length=1)  # type: ignore[valid-type]
+    rungs: list[FidelityRung] | None = Field(None, min_length=2)
+    tolerance: dict[str, float | None] = Field(default_factory=dict)
+    relative_tolerance: float = Field(0.05, gt=0)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> FidelityLadderConfig:
+        if self.rungs is not None and self.knobs is not None:
+            raise ConfigError(
+                "knobs: choose default ladders (knobs) or list rungs, not both, "
+                f"got knobs={self.knobs} and {len(self.rungs)} rungs",
+                field="knobs",
+            )
+        names = [r.name for r in self.rungs or []]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ConfigError(
+                f"rungs: names must be unique, {twice[0]!r} is used twice", field="rungs"
+            )
+        for knob in {r.knob for r in self.rungs or []}:
+            flagged = [r.name for r in self.rungs if r.knob == knob and r.reference]
+            if len(flagged) > 1:
+                raise ConfigError(
+                    f"rungs: knob {knob!r} flags {len(flagged)} rungs as reference "
+                    f"({', '.join(flagged)}); flag at most one",
+                    field="rungs",
+                )
+        for name, value in self.tolerance.items():
+            if value is not None and not value >= 0:
+                raise ConfigError(
+                    f"tolerance.{name}: a tolerance is >= 0 (or null: report only), "
+                    f"got {value!r}",
+                    field=f"tolerance.{name}",
+                )
+        return self
+
+
 class Workflow(Strict):
     schema_version: Literal[1]
     name: str = Field(min_length=1)
@@ -398,6 +481,7 @@ class Workflow(Strict):
     executor: ExecutorConfig = Field(default_factory=ExecutorConfig)
     calibration: CalibrationConfig | None = None
     stages: list[StageConfig] | None = Field(None, min_length=1)
+    fidelity_ladder: FidelityLadderConfig | None = None
 
     @field_validator("output", mode="before")
     @classmethod
@@ -433,7 +517,52 @@ class Workflow(Strict):
             self._check_design(self.design)
         for k, stage in enumerate(self.stages or []):
             self._check_stage(k, stage)
+        if self.fidelity_ladder is not None:
+            self._check_ladder(self.fidelity_ladder)
         return self
+
+    def _check_ladder(self, ladder: FidelityLadderConfig) -> None:
+        """The ladder's experiment exists, its tolerances name measures, and every rung's
+        overrides give a valid workflow."""
+        from orchestrator.checks import GENERIC_MEASURES
+        from orchestrator.experiments import get_experiment
+
+        if ladder.experiment is not None:
+            try:
+                self.experiment(ladder.experiment)
+            except ConfigError as exc:
+                raise ConfigError(
+                    f"fidelity_ladder.experiment: {exc}", field="fidelity_ladder.experiment"
+                ) from None
+        chosen = [ladder.experiment] if ladder.experiment else [e.label for e in self.experiments]
+        measures = dict(GENERIC_MEASURES)
+        for label in chosen:
+            measures |= get_experiment(self.experiment(label).kind).measures
+        for name in ladder.tolerance:
+            if name not in measures:
+                raise ConfigError(
+                    f"fidelity_ladder.tolerance.{name}: not a measure of "
+                    f"{' or '.join(chosen)}; measures: {', '.join(measures)}"
+                    + _did_you_mean(name, measures),
+                    field=f"fidelity_ladder.tolerance.{name}",
+                )
+        data = self.model_dump(mode="json", exclude_unset=True, exclude={"fidelity_ladder"})
+        labels = [e.label for e in self.experiments]
+        for k, rung in enumerate(ladder.rungs or []):
+            for label in chosen:
+                where = f"fidelity_ladder.rungs[{k}].overrides"
+                try:
+                    rung_data = copy.deepcopy(data)
+                    for path, value in rung.overrides.items():
+                        apply_override(
+                            rung_data, override_item(path, value, labels.index(label))
+                        )
+                    Workflow.model_validate(rung_data)
+                except ConfigError as exc:
+                    raise ConfigError(f"{where} ({rung.name}): {exc}", field=where) from None
+                except ValidationError as exc:
+                    inner = config_error(exc, Workflow)
+                    raise ConfigError(f"{where} ({rung.name}): {inner}", field=where) from None
 
     def _check_stage(self, k: int, stage: StageConfig) -> None:
         where = f"stages[{k}]"
@@ -647,6 +776,15 @@ def apply_override(data: dict, item: str) -> None:
     if isinstance(node, list):
         raise ConfigError(f"--set {key}: cannot set a list item", field=key)
     node[parts[-1]] = value
+
+
+def override_item(path: str, value: Any, experiment_index: int) -> str:
+    """``path=value`` for apply_override; ``experiment.<...>`` becomes
+    ``experiments.<experiment_index>.<...>``."""
+    if path.startswith("experiment."):
+        path = f"experiments.{experiment_index}." + path.removeprefix("experiment.")
+    text = yaml.safe_dump(value, default_flow_style=True, width=1 << 20).strip()
+    return f"{path}={text.removesuffix('...').strip()}"
 
 
 def _validate_nested(model: type[BaseModel], data: dict, prefix: str) -> BaseModel:
