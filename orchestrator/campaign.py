@@ -148,6 +148,10 @@ def _point_runs(workflow: Workflow, point: dict[str, float], repeats: int):
     return out
 
 
+def _row_key(label: str, seed: int, params: dict[str, float]) -> tuple:
+    return (label, int(seed), tuple(sorted((k, float(v)) for k, v in params.items())))
+
+
 def tell_rows(
     calibrator: Calibrator,
     workflow: Workflow,
@@ -155,15 +159,21 @@ def tell_rows(
     rows: dict[str, dict],
     repeats: int,
 ) -> int:
-    """Tell the calibrator what the runs of ``points`` gave; returns how many were told."""
+    """Tell the calibrator what the runs of ``points`` gave; returns how many were told.
+
+    Rows are matched by experiment, seed and parameter values: the sweep that ran them
+    planned their ids itself (a template edited meanwhile would change a recomputed id).
+    """
     keys = measure_keys(workflow)
+    indexed = {_row_key(r["label"], r["seed"], r["parameters"]): r for r in rows.values()}
     told = 0
     for point in points:
         by_seed: dict[int, list[tuple[str, dict]]] = {}
-        for k, label, run_id in _point_runs(workflow, point, repeats):
-            row = rows.get(run_id)
-            if row is not None:
-                by_seed.setdefault(k, []).append((label, row))
+        for config in workflow.experiments:
+            for k, seed in enumerate(repeat_seeds(config.seed, repeats)):
+                row = indexed.get(_row_key(config.label, seed, point))
+                if row is not None:
+                    by_seed.setdefault(k, []).append((config.label, row))
         for group in by_seed.values():
             if len(group) < len(workflow.experiments):
                 continue
@@ -207,6 +217,11 @@ def drive(
             return False
         if tell_rows(calibrator, workflow, points, rows, repeats) == 0:
             log.warning("no run of this round finished; stopping the calibration")
+            if not calibrator.observations:
+                raise ConfigError(
+                    "calibration: no run of the first round finished (see demcal status); "
+                    "nothing to analyse"
+                )
             return False
     return True
 
@@ -283,7 +298,7 @@ def analyse(out_dir: Path) -> Calibration:
         wanted = [rid for p in points for _, _, rid in _point_runs(workflow, p, repeats)]
         if not all(rid in rows and rows[rid]["status"] in ("complete", "failed") for rid in wanted):
             return None
-        return rows
+        return {rid: rows[rid] for rid in wanted}
 
     finished = drive(calibrator, workflow, evaluate, repeats)
     if not calibrator.observations:
