@@ -20,3 +20,16 @@ def run_workflow(workflow: Path, out: Path, *overrides: str, command: str = "run
         status = main(argv)
     assert status == 0, buffer.getvalue()
     return json.loads(buffer.getvalue())
+
+
+def run_levels(
+    workflow: Path, tmp_path_factory, parameter: str, levels, *overrides: str
+) -> dict[float, dict]:
+    """One run of a one-experiment WORKFLOW per level of ``parameter`` (plus the
+    ``overrides``), each in its own directory: ``{level: JSON entry}``."""
+    runs = {}
+    for level in levels:
+        out = tmp_path_factory.mktemp(f"{parameter}{level}")
+        (entry,) = run_workflow(workflow, out, f"{parameter}={level}", *overrides)
+        runs[level] = entry
+    return runs

@@ -9,7 +9,7 @@ import pytest
 from orchestrator.engine import LOG_NAME, parse_log
 from orchestrator.io import read_dump, read_series
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_workflow
+from tests.smoke.cli_run import run_levels
 
 pytestmark = pytest.mark.engine
 
@@ -22,16 +22,9 @@ DIAMETER = 0.005
 @pytest.fixture(scope="module")
 def pours(tmp_path_factory) -> dict[float, dict]:
     """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    runs = {}
-    for rolling in (0.1, 0.4):
-        (entry,) = run_workflow(
-            SMOKE,
-            tmp_path_factory.mktemp(f"rf{rolling}"),
-            f"rolling_friction={rolling}",
-            "sliding_friction=0.5",
-        )
-        runs[rolling] = entry
-    return runs
+    return run_levels(
+        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
+    )
 
 
 def test_both_funnels_empty_into_a_heap(pours):

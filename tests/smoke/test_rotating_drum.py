@@ -8,7 +8,7 @@ import pytest
 from orchestrator.engine import LOG_NAME, parse_log
 from orchestrator.io import read_dump_frames, read_series
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_workflow
+from tests.smoke.cli_run import run_levels
 
 pytestmark = pytest.mark.engine
 
@@ -19,13 +19,7 @@ PARTICLES = 500
 @pytest.fixture(scope="module")
 def drums(tmp_path_factory) -> dict[float, dict]:
     """The smoke deck at sliding friction 0.2 and 0.7 (rolling friction 0.02)."""
-    runs = {}
-    for sliding in (0.2, 0.7):
-        (entry,) = run_workflow(
-            SMOKE, tmp_path_factory.mktemp(f"sf{sliding}"), f"sliding_friction={sliding}"
-        )
-        runs[sliding] = entry
-    return runs
+    return run_levels(SMOKE, tmp_path_factory, "sliding_friction", (0.2, 0.7))
 
 
 def test_both_runs_complete_in_the_rolling_regime_with_a_plausible_angle(drums):

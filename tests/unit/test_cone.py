@@ -12,28 +12,14 @@ from orchestrator.experiments import get_experiment
 from orchestrator.experiments.cone import cylinder_mesh, layout
 from orchestrator.experiments.rig import FrameSeries
 from orchestrator.io.frame import ParticleFrame
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from tests.unit.specs import experiment_spec
 from tests.unit.synthetic import crater_bed, synthetic_outputs_cone, with_masses
 
 D = 0.005
 
 
 def cone_spec(**geometry):
-    workflow = load_workflow(
-        {
-            "schema_version": 1,
-            "name": "cone",
-            "material": {
-                "radius": D / 2,
-                "density": 2500,
-                "youngs_modulus": 5e6,
-                "poisson_ratio": 0.3,
-            },
-            "experiments": [{"kind": "cone", "geometry": geometry}],
-        }
-    )
-    return build_specs(workflow)[0]
+    return experiment_spec("cone", **geometry)
 
 
 def test_the_default_rig_scales_with_the_particle_and_holds_a_poured_bed():

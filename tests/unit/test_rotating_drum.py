@@ -11,26 +11,12 @@ from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.rotating_drum import drum_dimensions
 from orchestrator.measures.drum import froude_number
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from tests.unit.specs import experiment_spec
 from tests.unit.synthetic import synthetic_outputs_rotating_drum
 
 
 def drum_spec(**geometry):
-    workflow = load_workflow(
-        {
-            "schema_version": 1,
-            "name": "drum",
-            "material": {
-                "radius": 0.0025,
-                "density": 2500,
-                "youngs_modulus": 5e6,
-                "poisson_ratio": 0.3,
-            },
-            "experiments": [{"kind": "rotating_drum", "geometry": geometry}],
-        }
-    )
-    return build_specs(workflow)[0]
+    return experiment_spec("rotating_drum", **geometry)
 
 
 def test_the_default_drum_holds_its_fill_and_turns_at_its_froude_number():
