@@ -45,14 +45,19 @@ def plot_calibration(
     for i, j in pairs:
         stem = "calibration" if len(pairs) == 1 else f"calibration_{names[i]}_{names[j]}"
         fig = _figure(calibrator, result, surfaces, best_unit, i, j, units or {})
-        for suffix in (".png", ".svg"):
-            path = out_dir / f"{stem}{suffix}"
-            fig.savefig(path, dpi=110)
-            written.append(path)
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
+        written += save_figure(fig, out_dir, stem)
     return written
+
+
+def save_figure(fig, out_dir: Path, stem: str) -> list[Path]:
+    """``stem``.png and ``stem``.svg in ``out_dir``; the figure is closed."""
+    from matplotlib import pyplot as plt
+
+    paths = [out_dir / f"{stem}{suffix}" for suffix in (".png", ".svg")]
+    for path in paths:
+        fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return paths
 
 
 def _slice(space, best_unit, i, j):
@@ -313,10 +318,4 @@ def plot_convergence(calibrator: Calibrator, out_dir: str | Path) -> list[Path]:
         twin.set_ylabel("expected improvement of the next batch", color="tab:blue")
     right.set(xlabel="runs", title="surrogate after each round")
     fig.tight_layout()
-    written = []
-    for suffix in (".png", ".svg"):
-        path = out_dir / f"convergence{suffix}"
-        fig.savefig(path, dpi=110)
-        written.append(path)
-    plt.close(fig)
-    return written
+    return save_figure(fig, out_dir, "convergence")
