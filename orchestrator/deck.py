@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import jinja2
+from pydantic import ValidationError
 
 from orchestrator.errors import ConfigError
 from orchestrator.params import PARAMETERS
+from orchestrator.psd import RIG_KEEPING_METHODS, mean_volume, scale_sizes
 from orchestrator.seeds import engine_seeds
 
 if TYPE_CHECKING:
@@ -27,6 +31,11 @@ FINAL_DUMP = "final.dump"
 #: Atom types: particles are type 1, every wall is type 2 (its own friction, restitution).
 PARTICLE_TYPE = 1
 WALL_TYPE = 2
+#: Monte Carlo samples the engine draws to integrate a clump's mass and inertia tensor
+#: (``particletemplate/multisphere ntry``): about 0.1 % on the mass, well under a second.
+CLUMP_MC_TRIES = 1_000_000
+#: Engine throughput for the predicted cost, sphere-steps per second (DESIGN.md).
+SPHERE_STEPS_PER_S = 3.5e6
 
 
 def templates_dir() -> Path:
@@ -83,10 +92,20 @@ def particle_volume(radius: float) -> float:
     return 4.0 / 3.0 * math.pi * radius**3
 
 
+def particle_volume_of(material: Material, radius: float) -> float:
+    """Solid volume of one particle of ``material``'s shape in the size class ``radius``.
+
+    A sphere's volume, or the volume of the union of a clump's spheres (overlaps once).
+    """
+    clump = material.clump
+    return particle_volume(radius) if clump is None else clump.volume * radius**3
+
+
 def mean_particle_volume(material: Material) -> float:
-    """Mean volume per particle of a mass-fraction size distribution."""
-    per_mass = sum(c.fraction / particle_volume(c.radius) for c in material.size_classes)
-    return 1.0 / per_mass
+    """Mean solid volume per particle (sphere or clump) of the size distribution."""
+    classes = material.size_classes
+    volumes = [particle_volume_of(material, c.radius) for c in classes]
+    return mean_volume(volumes, [c.fraction for c in classes], material.size_basis)
 
 
 def steps(duration_s: float, dt: float) -> int:
@@ -118,6 +137,12 @@ def contact_context(material: Material, contact: Contact) -> dict[str, Any]:
         "cohesion_model": contact.cohesion_model,
         "cohesion_energy_density": pair_matrix(contact.cohesion_energy_density, 0.0),
         "liggghts_names": {name: p.liggghts for name, p in PARAMETERS.items()},
+        "shape": material.shape,
+        "size_basis": material.size_basis,
+        "clump_spheres": [material.clump.scaled(c.radius) for c in material.size_classes]
+        if material.is_clump
+        else [],
+        "clump_mc_tries": CLUMP_MC_TRIES,
     }
 
 
@@ -138,10 +163,140 @@ class RenderedDeck:
     warnings: list[str]
 
 
+def scaled_material(material: Material, scale) -> Material:
+    """``material`` with ``fidelity.particle_scale`` applied to its size classes."""
+    classes = material.size_classes
+    sizes = scale_sizes(
+        [c.radius for c in classes],
+        [c.fraction for c in classes],
+        [particle_volume_of(material, c.radius) for c in classes],
+        material.size_basis,
+        scale.method,
+        scale.factor,
+        scale.cut_radius,
+    )
+    if material.size_distribution is None:
+        sizing = {"radius": sizes.radii[0]}
+    else:
+        pairs = zip(sizes.radii, sizes.fractions, strict=True)
+        sizing = {"size_distribution": [{"radius": r, "fraction": f} for r, f in pairs]}
+    kept = material.model_dump(exclude={"radius", "size_distribution"})
+    return type(material).model_validate({**kept, **sizing})
+
+
+def modelled_spec(spec: RunSpec) -> RunSpec:
+    """``spec`` as its deck models it: ``fidelity.particle_scale`` applied (chapter §1.5.2).
+
+    The material's sizes are scaled; for the methods that keep the rig (scalping, coarse
+    graining) a ``geometry.particles`` count is rescaled so the same solid volume fills
+    it. Without a particle scale the spec is returned as it is.
+    """
+    scale = spec.fidelity.particle_scale
+    if scale is None:
+        return spec
+    material = scaled_material(spec.material, scale)
+    geometry = spec.geometry
+    count = getattr(geometry, "particles", None)
+    if scale.method in RIG_KEEPING_METHODS and isinstance(count, int):
+        ratio = mean_particle_volume(spec.material) / mean_particle_volume(material)
+        scaled_count = max(1, round(count * ratio))
+        try:
+            geometry = type(geometry).model_validate(
+                {**geometry.model_dump(), "particles": scaled_count}
+            )
+        except ValidationError as exc:
+            raise ConfigError(
+                f"geometry.particles: {scale.method} keeps the rig, so its {count} particles "
+                f"become {scaled_count}, which the experiment refuses "
+                f"({exc.errors()[0]['msg']}); give more particles or a smaller factor",
+                field="geometry.particles",
+            ) from None
+    return dataclasses.replace(spec, material=material, geometry=geometry)
+
+
+def scale_note(spec: RunSpec, modelled: RunSpec, scene: Scene, dt: float) -> str:
+    """What the particle scale did: sizes, lost mass, particle count and predicted cost."""
+    scale = spec.fidelity.particle_scale
+    how = f"factor {scale.factor:g}" if scale.factor is not None else f"cut {scale.cut_radius:g} m"
+    radii = ", ".join(f"{c.radius:g}" for c in spec.material.size_classes)
+    scaled = ", ".join(f"{c.radius:g}" for c in modelled.material.size_classes)
+    parts = [f"fidelity.particle_scale {scale.method} ({how}): radii {radii} -> {scaled} m"]
+    if scale.method == "scalping":
+        classes = spec.material.size_classes
+        lost = scale_sizes(
+            [c.radius for c in classes],
+            [c.fraction for c in classes],
+            [particle_volume_of(spec.material, c.radius) for c in classes],
+            spec.material.size_basis,
+            "scalping",
+            cut_radius=scale.cut_radius,
+        ).lost_mass_fraction
+        parts.append(f"{100 * lost:.1f} % of the mass (the fines) removed")
+    particles = scene.variables.get("particles")
+    if isinstance(particles, int):
+        before = getattr(spec.geometry, "particles", None)
+        count = f"{before} -> {particles}" if before not in (None, particles) else f"{particles}"
+        clump = modelled.material.clump
+        spheres = particles * (1 if clump is None else clump.spheres)
+        parts.append(
+            f"{count} particles ({spheres} spheres), predicted about "
+            f"{spheres / (dt * SPHERE_STEPS_PER_S):.3g} s of engine time per simulated second"
+        )
+    parts.append("recalibrate after changing the size distribution (chapter §1.5.2)")
+    return "; ".join(parts)
+
+
+def shape_warnings(spec: RunSpec, text: str) -> list[str]:
+    """Warnings about the particle shape of a rendered deck."""
+    material, contact = spec.material, spec.contact
+    if not material.is_clump:
+        return []
+    found = []
+    rolling = {"rolling_friction": contact.rolling_friction}
+    rolling["wall_rolling_friction"] = contact.wall_rolling_friction
+    for name, value in rolling.items():
+        if value > 0:
+            found.append(
+                f"contact.{name}={value:g} with material.shape={material.shape!r}: the "
+                "chapter (§1.5.1.3) models clumps without rolling resistance (their default "
+                "is 0); the clump's shape and the rolling friction now both stand for the "
+                "particle shape"
+            )
+    if "particletemplate/multisphere" not in text:
+        found.append(
+            f"{spec.experiment} creates single spheres (radius {material.max_radius:g} m, the "
+            f"clump's extent) instead of inserting particles: material.shape="
+            f"{material.shape!r} is not modelled in this experiment"
+        )
+    return found
+
+
+#: An insertion command: the text up to its distribution template, and the rest.
+_INSERTION = re.compile(r"^(fix \S+ \S+ insert/\S+ .*?distributiontemplate \S+)(.*)$", re.MULTILINE)
+
+
+def with_random_orientation(text: str) -> str:
+    """Every insertion command of ``text`` told to orient each clump at random.
+
+    LIGGGHTS inserts a clump in its template's orientation unless the insertion says
+    ``orientation random`` (measured here: every tri_pyramid lay flat in the x-y plane),
+    which would bias the packing; the experiments' templates need not know.
+    """
+
+    def oriented(match: re.Match) -> str:
+        if "orientation" in match.group(0):
+            return match.group(0)
+        return f"{match.group(1)} orientation random{match.group(2)}"
+
+    return _INSERTION.sub(oriented, text)
+
+
 def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
     """The deck text of ``spec`` with the experiment's scene and the time step."""
     from orchestrator.experiments import get_experiment
 
+    requested = spec
+    spec = modelled_spec(spec)
     experiment = get_experiment(spec.experiment)
     dt = timestep(spec.material, spec.fidelity)
     scene = experiment.scene(spec, dt)
@@ -168,6 +323,11 @@ def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
         raise ConfigError(
             f"template {experiment.template}: {exc.message}; the experiment must provide it"
         ) from None
+    if spec.material.is_clump:
+        text = with_random_orientation(text)
+        scene.warnings.extend(shape_warnings(spec, text))
+    if requested.fidelity.particle_scale is not None:
+        scene.warnings.append(scale_note(requested, spec, scene, dt))
     return text, scene, dt
 
 

@@ -13,6 +13,7 @@ import typing
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 import yaml
 from pydantic import (
     BaseModel,
@@ -20,11 +21,20 @@ from pydantic import (
     Field,
     ValidationError,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
 from orchestrator.errors import ConfigError
 from orchestrator.params import PARAMETERS
+from orchestrator.shapes import (
+    DEFAULT_OVERLAP,
+    LIBRARY_CLUMPS,
+    Clump,
+    clump_geometry,
+    disconnected_sphere,
+    library_clump,
+)
 
 #: LIGGGHTS' Hertz model refuses softer particles.
 MIN_YOUNGS_MODULUS = 5.0e6
@@ -41,19 +51,61 @@ class EngineConfig(Strict):
     timeout_s: float = Field(600.0, gt=0)
 
 
+def _omit_at_default(model: BaseModel, data: Any, names: tuple[str, ...]) -> Any:
+    """``data`` without the fields ``names`` that hold their default value.
+
+    Fields added to a model after runs were hashed are dropped from its dump while they
+    are at their default, so the run ids (and spec.json) of existing workflows stay.
+    """
+    if isinstance(data, dict):
+        for name in names:
+            if name in data and getattr(model, name) == type(model).model_fields[name].default:
+                del data[name]
+    return data
+
+
 class SizeClass(Strict):
-    radius: float = Field(gt=0, description="m")
-    fraction: float = Field(gt=0, le=1, description="mass fraction")
+    radius: float = Field(gt=0, description="m; a clump's sphere radius (see Material)")
+    fraction: float = Field(gt=0, le=1, description="mass or number fraction (size_basis)")
+
+
+class ClumpSphere(Strict):
+    """One sphere of a user clump, in units of the size class's radius."""
+
+    center: tuple[float, float, float]
+    radius: float = Field(gt=0)
+
+
+#: Material fields added after the first run ids were issued (omitted at their defaults).
+MATERIAL_SHAPE_FIELDS = ("shape", "overlap", "clump_spheres", "size_basis")
 
 
 class Material(Strict):
-    """Particle properties; SI units (m, kg/m3, Pa)."""
+    """Particle properties; SI units (m, kg/m3, Pa).
+
+    ``shape`` is ``sphere`` (default) or a rigid multi-sphere clump (chapter §1.5.1):
+    ``pair``, ``tri_pyramid`` (three spheres, §1.5.1.3) or ``tetra``, built of equal
+    spheres of the size class's radius whose neighbours overlap by ``overlap`` of a
+    diameter (default 0.5), or ``custom`` with ``clump_spheres`` (centres and radii in
+    units of the size class's radius). ``size_basis`` says whether the
+    ``size_distribution`` fractions are mass (default) or number fractions.
+    """
 
     radius: float | None = Field(None, gt=0)
     size_distribution: list[SizeClass] | None = Field(None, min_length=1)
     density: float = Field(gt=0)
     youngs_modulus: float = Field(ge=MIN_YOUNGS_MODULUS)
     poisson_ratio: float = Field(gt=0, lt=0.5)
+    shape: Literal["sphere", "pair", "tri_pyramid", "tetra", "custom"] = "sphere"
+    overlap: float | None = Field(
+        None, ge=0, le=0.9, description="library clumps: neighbour overlap / diameter"
+    )
+    clump_spheres: list[ClumpSphere] | None = Field(None, min_length=2)
+    size_basis: Literal["mass", "number"] = "mass"
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_at_default(self, handler(self), MATERIAL_SHAPE_FIELDS)
 
     @model_validator(mode="after")
     def _one_size(self) -> Material:
@@ -66,7 +118,58 @@ class Material(Strict):
             total = sum(c.fraction for c in self.size_distribution)
             if abs(total - 1.0) > 1e-6:
                 raise ValueError(f"size_distribution fractions must sum to 1, got {total:g}")
+        if self.size_basis != "mass" and self.size_distribution is None:
+            raise ConfigError(
+                f"size_basis: only a size_distribution has fractions to interpret, got "
+                f"size_basis={self.size_basis!r} with radius={self.radius:g}; remove it or "
+                "give a size_distribution",
+                field="size_basis",
+            )
+        self._check_shape()
         return self
+
+    def _check_shape(self) -> None:
+        if self.overlap is not None and self.shape not in LIBRARY_CLUMPS:
+            raise ConfigError(
+                f"overlap: only the library clumps ({', '.join(LIBRARY_CLUMPS)}) take an "
+                f"overlap, got overlap={self.overlap:g} with shape={self.shape!r}",
+                field="overlap",
+            )
+        if (self.shape == "custom") != (self.clump_spheres is not None):
+            raise ConfigError(
+                "clump_spheres: shape custom needs clump_spheres (a list of {center: "
+                "[x, y, z], radius: r} in units of the size class's radius) and no other "
+                f"shape takes them, got shape={self.shape!r} with "
+                f"{'no ' if self.clump_spheres is None else ''}clump_spheres",
+                field="clump_spheres",
+            )
+        if self.clump_spheres is not None:
+            centers = np.array([s.center for s in self.clump_spheres], dtype=float)
+            radii = np.array([s.radius for s in self.clump_spheres])
+            loose = disconnected_sphere(centers, radii)
+            if loose is not None:
+                raise ConfigError(
+                    f"clump_spheres[{loose}]: the sphere at "
+                    f"{list(self.clump_spheres[loose].center)} touches "
+                    "no sphere joined to the first; a clump is one connected rigid body",
+                    field=f"clump_spheres[{loose}]",
+                )
+
+    @property
+    def is_clump(self) -> bool:
+        return self.shape != "sphere"
+
+    @property
+    def clump(self) -> Clump | None:
+        """The clump of unit size (None for spheres); scale it by a size class's radius."""
+        if self.shape == "sphere":
+            return None
+        if self.shape == "custom":
+            spheres = self.clump_spheres or []
+            return clump_geometry(
+                tuple(tuple(s.center) for s in spheres), tuple(s.radius for s in spheres)
+            )
+        return library_clump(self.shape, DEFAULT_OVERLAP if self.overlap is None else self.overlap)
 
     @property
     def size_classes(self) -> list[SizeClass]:
@@ -76,11 +179,18 @@ class Material(Strict):
 
     @property
     def min_radius(self) -> float:
-        return min(c.radius for c in self.size_classes)
+        """The smallest sphere (of a clump, its smallest sphere): it sets the time step."""
+        smallest = min(c.radius for c in self.size_classes)
+        return smallest if self.clump is None else smallest * float(min(self.clump.radii))
 
     @property
     def max_radius(self) -> float:
-        return max(c.radius for c in self.size_classes)
+        """Half the extent of the largest particle (a clump's bounding radius).
+
+        Rig clearances and the particles-across rule (chapter §1.5.2) use it.
+        """
+        largest = max(c.radius for c in self.size_classes)
+        return largest if self.clump is None else largest * self.clump.bounding_radius
 
     @property
     def mean_radius(self) -> float:
@@ -111,6 +221,44 @@ class Contact(Strict):
         return self.restitution if self.wall_restitution is None else self.wall_restitution
 
 
+#: The fields each particle scaling method takes (besides ``method``).
+SCALE_FIELDS = {"exact": ("factor",), "coarse_graining": ("factor",), "scalping": ("cut_radius",)}
+
+
+class ParticleScale(Strict):
+    """Scaling of the size distribution to afford a scene (chapter §1.5.2).
+
+    ``exact``: every radius times ``factor``, a geometrically similar scene (the rig
+    grows with the particles, the count stays). ``coarse_graining``: every radius times
+    ``factor`` with the density kept while the rig stays, so the count falls as
+    ``factor**-3``. ``scalping``: the size classes below ``cut_radius`` (m) are removed
+    and the lost mass fraction is reported; the rig stays.
+    """
+
+    method: Literal["exact", "scalping", "coarse_graining"]
+    factor: float | None = Field(None, gt=0, description="exact, coarse_graining")
+    cut_radius: float | None = Field(None, gt=0, description="m, scalping")
+
+    @model_validator(mode="after")
+    def _fields_of_method(self) -> ParticleScale:
+        allowed = SCALE_FIELDS[self.method]
+        for name in sorted(self.model_fields_set - {"method"}):
+            if name not in allowed:
+                raise ConfigError(
+                    f"{name}: not used by {self.method} scaling, got {name}="
+                    f"{getattr(self, name)!r}; it takes: {', '.join(allowed)}",
+                    field=name,
+                )
+        for name in allowed:
+            if getattr(self, name) is None:
+                raise ConfigError(
+                    f"{name}: {self.method} scaling needs {name} "
+                    f"({ParticleScale.model_fields[name].description}, > 0)",
+                    field=name,
+                )
+        return self
+
+
 class Fidelity(Strict):
     """How much of the scene is modelled; each knob trades accuracy for time."""
 
@@ -120,6 +268,11 @@ class Fidelity(Strict):
     settle_check_interval_s: float = Field(0.05, gt=0)
     settle_max_time_s: float = Field(5.0, gt=0)
     thermo_interval_s: float = Field(0.05, gt=0)
+    particle_scale: ParticleScale | None = None
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_at_default(self, handler(self), ("particle_scale",))
 
 
 class Range(Strict):
@@ -459,8 +612,7 @@ class FidelityLadderConfig(Strict):
         for name, value in self.tolerance.items():
             if value is not None and not value >= 0:
                 raise ConfigError(
-                    f"tolerance.{name}: a tolerance is >= 0 (or null: report only), "
-                    f"got {value!r}",
+                    f"tolerance.{name}: a tolerance is >= 0 (or null: report only), got {value!r}",
                     field=f"tolerance.{name}",
                 )
         return self
@@ -487,6 +639,40 @@ class Workflow(Strict):
     @classmethod
     def _output_path(cls, value: Any) -> Any:
         return {"dir": value} if isinstance(value, str) else value
+
+    @model_validator(mode="before")
+    @classmethod
+    def _clumps_roll_freely(cls, data: Any) -> Any:
+        """Clumps default to no rolling friction (chapter §1.5.1.3), particles and walls.
+
+        A rolling friction the user sets is kept; the deck then warns (deck.shape_warnings).
+        """
+        if not isinstance(data, dict):
+            return data
+        material = data.get("material")
+        shape = (
+            material.shape
+            if isinstance(material, Material)
+            else (material or {}).get("shape", "sphere")
+        )
+        if shape == "sphere":
+            return data
+        contact = data.get("contact")
+        if isinstance(contact, Contact):
+            return data
+        defaults = {"rolling_friction": 0.0, "wall_rolling_friction": 0.0}
+        return {**data, "contact": {**defaults, **(contact or {})}}
+
+    @model_validator(mode="after")
+    def _clumps_on_one_process(self) -> Workflow:
+        if self.material.is_clump and self.engine.mpi_ranks > 1:
+            raise ConfigError(
+                f"engine.mpi_ranks: LIGGGHTS-PUBLIC integrates multi-sphere clumps on one "
+                f"process only, got mpi_ranks={self.engine.mpi_ranks} with material.shape="
+                f"{self.material.shape!r}; use mpi_ranks: 1 (parallelise across runs)",
+                field="engine.mpi_ranks",
+            )
+        return self
 
     @model_validator(mode="after")
     def _parameters_are_fields(self) -> Workflow:
@@ -554,9 +740,7 @@ class Workflow(Strict):
                 try:
                     rung_data = copy.deepcopy(data)
                     for path, value in rung.overrides.items():
-                        apply_override(
-                            rung_data, override_item(path, value, labels.index(label))
-                        )
+                        apply_override(rung_data, override_item(path, value, labels.index(label)))
                     Workflow.model_validate(rung_data)
                 except ConfigError as exc:
                     raise ConfigError(f"{where} ({rung.name}): {exc}", field=where) from None

@@ -51,7 +51,17 @@ class Experiment:
         raise NotImplementedError
 
     def measure(self, run_dir: Path, spec: RunSpec) -> dict[str, Any]:
-        return self.evaluate(self.read(run_dir), spec)
+        """The measures of a finished run, on the spec as its deck modelled it.
+
+        With particle scaling that is the scaled material; with clumps, dumped masses are
+        shared out over each clump's spheres (shapes.with_sphere_masses).
+        """
+        from orchestrator.deck import modelled_spec
+        from orchestrator.shapes import with_sphere_masses
+
+        modelled = modelled_spec(spec)
+        outputs = with_sphere_masses(self.read(run_dir), modelled.material)
+        return self.evaluate(outputs, modelled)
 
 
 def particles_across_warning(name: str, size: float, particle_diameter: float) -> str | None:
