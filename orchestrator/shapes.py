@@ -78,19 +78,28 @@ def library_centers(shape: str, overlap: float) -> np.ndarray:
 
 
 @cache
-def clump_geometry(centers: tuple[tuple[float, float, float], ...], radii: tuple[float, ...]):
-    """The :class:`Clump` of spheres at ``centers`` with ``radii``, recentred on its centroid."""
+def clump_geometry(
+    centers: tuple[tuple[float, float, float], ...],
+    radii: tuple[float, ...],
+    symmetric: bool = False,
+) -> Clump:
+    """The :class:`Clump` of spheres at ``centers`` with ``radii``, recentred on its centroid.
+
+    ``symmetric``: the centres are already about the centroid (the library clumps), so
+    the quadrature's small centroid error is not applied.
+    """
     c = np.asarray(centers, dtype=float).reshape(-1, 3)
     r = np.asarray(radii, dtype=float)
     volume, centroid = union_volume_and_centroid(c, r)
-    c = np.round(c - centroid, 12)
+    if not symmetric:
+        c = np.round(c - centroid, 12)
     bounding = float(np.max(np.linalg.norm(c, axis=1) + r))
     return Clump(centers=c, radii=r, volume=volume, bounding_radius=bounding)
 
 
 def library_clump(shape: str, overlap: float = DEFAULT_OVERLAP) -> Clump:
     centers = library_centers(shape, overlap)
-    return clump_geometry(tuple(map(tuple, centers)), (1.0,) * len(centers))
+    return clump_geometry(tuple(map(tuple, centers)), (1.0,) * len(centers), symmetric=True)
 
 
 def union_volume_and_centroid(

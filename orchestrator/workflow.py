@@ -239,11 +239,15 @@ class ParticleScale(Strict):
     factor: float | None = Field(None, gt=0, description="exact, coarse_graining")
     cut_radius: float | None = Field(None, gt=0, description="m, scalping")
 
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        return _omit_at_default(self, handler(self), ("factor", "cut_radius"))
+
     @model_validator(mode="after")
     def _fields_of_method(self) -> ParticleScale:
         allowed = SCALE_FIELDS[self.method]
         for name in sorted(self.model_fields_set - {"method"}):
-            if name not in allowed:
+            if name not in allowed and getattr(self, name) is not None:
                 raise ConfigError(
                     f"{name}: not used by {self.method} scaling, got {name}="
                     f"{getattr(self, name)!r}; it takes: {', '.join(allowed)}",
