@@ -34,14 +34,16 @@ from typing import Any, ClassVar
 from pydantic import Field
 
 from orchestrator.deck import Scene, steps
-from orchestrator.experiments.base import Experiment, Geometry, free_fall_time
+from orchestrator.experiments.base import Experiment, free_fall_time
 from orchestrator.experiments.rig import (
     SERIES_FILE,
+    BedLayout,
+    FlowRigGeometry,
     FrameSeries,
     across_warnings,
-    bed_particles,
+    bed_layout,
+    depth_slices,
     domain,
-    insert_height,
     read_frame_and_series,
     require,
     scaled,
@@ -54,11 +56,9 @@ from orchestrator.rigs import plate, slotted_plate, stl_text
 
 PLATE_FILE = "plate.stl"
 DOOR_FILE = "door.stl"
-#: Width of the y slices over which the angles are averaged, in particle diameters.
-SLICE_DIAMETERS = 3.0
 
 
-class DrawDownGeometry(Geometry):
+class DrawDownGeometry(FlowRigGeometry):
     width: float | None = Field(None, gt=0, description="m, box length across the slot (40 d)")
     depth: float | None = Field(None, gt=0, description="m, box depth along the slot (15 d)")
     opening_width: float | None = Field(None, gt=0, description="m, slot width (10 d)")
@@ -66,24 +66,16 @@ class DrawDownGeometry(Geometry):
     lower_height: float | None = Field(
         None, gt=0, description="m, height of the lower box, floor to plate (20 d)"
     )
-    sample_interval_s: float = Field(
-        0.005, gt=0, le=0.1, description="s, between samples of the mass time series"
-    )
 
 
 @dataclass(frozen=True)
-class DrawDownLayout:
+class DrawDownLayout(BedLayout):
     """The rig's sizes (m) derived from the geometry and the particle size."""
 
-    diameter: float
     width: float
     depth: float
     opening_width: float
-    fill_height: float
     plate_z: float
-    insert_zhi: float
-    top: float
-    particles: int
 
     @property
     def upper_box(self) -> Box:
@@ -110,7 +102,7 @@ class DrawDownLayout:
 
     @property
     def slices(self) -> int:
-        return max(1, int(self.depth / (SLICE_DIAMETERS * self.diameter)))
+        return depth_slices(self.depth, self.diameter)
 
     @property
     def _x(self) -> tuple[float, float]:
@@ -132,7 +124,7 @@ def layout(spec) -> DrawDownLayout:
     plate_z = scaled(g.lower_height, 20.0, d)
     require(depth >= 2 * d, "depth", f"{depth:.4g} m holds no particle row; give at least 2 d")
     require(
-        opening <= width - 4 * d,
+        opening <= width - 4 * d + 1e-12,
         "opening_width",
         f"{opening:.4g} m leaves less than 2 particle diameters of plate on each side "
         f"of the slot in a {width:.4g} m wide box; give at most {width - 4 * d:.4g} m",
@@ -141,19 +133,9 @@ def layout(spec) -> DrawDownLayout:
         fill_height >= 2 * d, "fill_height", f"{fill_height:.4g} m is below 2 particle diameters"
     )
     require(plate_z >= 2 * d, "lower_height", f"{plate_z:.4g} m is below 2 particle diameters")
-    particles = bed_particles(width * depth * fill_height, spec.material)
-    area = (width - 2.1 * r) * (depth - 2.1 * r)
-    insert_zhi = plate_z + 1.05 * r + insert_height(particles, spec.material, area)
+    bed = bed_layout(spec.material, (width, depth), fill_height, plate_z)
     return DrawDownLayout(
-        diameter=d,
-        width=width,
-        depth=depth,
-        opening_width=opening,
-        fill_height=fill_height,
-        plate_z=plate_z,
-        insert_zhi=insert_zhi,
-        top=insert_zhi + 2.0 * r,
-        particles=particles,
+        **vars(bed), width=width, depth=depth, opening_width=opening, plate_z=plate_z
     )
 
 

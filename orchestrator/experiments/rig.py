@@ -12,16 +12,39 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydantic import Field
 
 from orchestrator.deck import FINAL_DUMP, GRAVITY, mean_particle_volume
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import particles_across_warning
+from orchestrator.experiments.base import Geometry, particles_across_warning
 from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
 from orchestrator.io import ParticleFrame, read_dump, read_series
 
 SERIES_FILE = "series.txt"
 #: What a deck that deletes particles writes at its end: the deleted count and mass.
 TALLY_FILE = "tally.txt"
+#: Width of the y slices over which slab angles are averaged, in particle diameters.
+SLICE_DIAMETERS = 3.0
+
+
+class FlowRigGeometry(Geometry):
+    """A box rig whose deck samples a mass time series while the material flows."""
+
+    sample_interval_s: float = Field(
+        0.005, gt=0, le=0.1, description="s, between samples of the mass time series"
+    )
+
+
+@dataclass(frozen=True)
+class BedLayout:
+    """Sizes (m) every box rig derives: the particle diameter, the settled bed, the
+    insertion region's top over the bed's base and the top of the rig's walls."""
+
+    diameter: float
+    fill_height: float
+    insert_zhi: float
+    top: float
+    particles: int
 
 
 @dataclass(frozen=True)
@@ -50,6 +73,22 @@ def bed_particles(bed_volume: float, material) -> int:
 def insert_height(particles: int, material, area: float) -> float:
     """Height of an insertion region of ``area`` (m2) that can take ``particles``."""
     return particles * mean_particle_volume(material) / INSERT_PACKING / area
+
+
+def bed_layout(material, footprint: tuple[float, float], fill_height: float, base_z=0.0):
+    """The BedLayout of a poured bed ``fill_height`` high over a rectangular ``footprint``
+    (m x m) standing at ``base_z``, inserted a particle radius clear of the walls."""
+    r = material.max_radius
+    width, depth = footprint
+    particles = bed_particles(width * depth * fill_height, material)
+    area = (width - 2.1 * r) * (depth - 2.1 * r)
+    insert_zhi = base_z + 1.05 * r + insert_height(particles, material, area)
+    return BedLayout(2.0 * r, fill_height, insert_zhi, insert_zhi + 2.0 * r, particles)
+
+
+def depth_slices(depth: float, diameter: float) -> int:
+    """How many y slices of about SLICE_DIAMETERS diameters a slab of ``depth`` holds."""
+    return max(1, int(depth / (SLICE_DIAMETERS * diameter)))
 
 
 def domain(half_x: float, half_y: float, z_low: float, z_high: float, margin: float):

@@ -27,13 +27,15 @@ import numpy as np
 from pydantic import Field
 
 from orchestrator.deck import FINAL_DUMP, Scene, steps
-from orchestrator.experiments.base import Experiment, Geometry, free_fall_time
+from orchestrator.experiments.base import Experiment, free_fall_time
 from orchestrator.experiments.rig import (
     SERIES_FILE,
     TALLY_FILE,
+    BedLayout,
+    FlowRigGeometry,
     across_warnings,
-    bed_particles,
-    insert_height,
+    bed_layout,
+    depth_slices,
     require,
     scaled,
     velocity_bound,
@@ -44,32 +46,22 @@ from orchestrator.measures.slopes import face_angle
 from orchestrator.rigs import plate, stl_text
 
 LEDGE_FILE = "ledge.stl"
-#: Width of the y slices over which the angle is averaged, in particle diameters.
-SLICE_DIAMETERS = 3.0
 
 
-class ShearBoxGeometry(Geometry):
+class ShearBoxGeometry(FlowRigGeometry):
     length: float | None = Field(None, gt=0, description="m, back wall to gate (30 d)")
     depth: float | None = Field(None, gt=0, description="m, box depth along the gate (15 d)")
     fill_height: float | None = Field(None, gt=0, description="m, settled bed height (20 d)")
-    sample_interval_s: float = Field(
-        0.005, gt=0, le=0.1, description="s, between samples of the mass time series"
-    )
 
 
 @dataclass(frozen=True)
-class ShearBoxLayout:
+class ShearBoxLayout(BedLayout):
     """The rig's sizes (m) derived from the geometry and the particle size."""
 
-    diameter: float
     length: float
     depth: float
-    fill_height: float
-    insert_zhi: float
-    top: float
     catch_z: float
     runout: float
-    particles: int
 
     @property
     def box(self) -> Box:
@@ -82,7 +74,7 @@ class ShearBoxLayout:
 
     @property
     def slices(self) -> int:
-        return max(1, int(self.depth / (SLICE_DIAMETERS * self.diameter)))
+        return depth_slices(self.depth, self.diameter)
 
     @property
     def _y(self) -> tuple[float, float]:
@@ -101,19 +93,12 @@ def layout(spec) -> ShearBoxLayout:
     require(
         fill_height >= 2 * d, "fill_height", f"{fill_height:.4g} m is below 2 particle diameters"
     )
-    particles = bed_particles(length * depth * fill_height, spec.material)
-    area = (length - 2.1 * r) * (depth - 2.1 * r)
-    insert_zhi = 1.05 * r + insert_height(particles, spec.material, area)
     return ShearBoxLayout(
-        diameter=d,
+        **vars(bed_layout(spec.material, (length, depth), fill_height)),
         length=length,
         depth=depth,
-        fill_height=fill_height,
-        insert_zhi=insert_zhi,
-        top=insert_zhi + 2.0 * r,
         catch_z=-6.0 * d,
         runout=fill_height + 10.0 * d,
-        particles=particles,
     )
 
 

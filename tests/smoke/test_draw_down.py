@@ -9,7 +9,7 @@ import pytest
 from orchestrator.engine import parse_log
 from orchestrator.io import read_dump, read_series
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_workflow
+from tests.smoke.cli_run import run_levels, run_workflow
 
 pytestmark = pytest.mark.engine
 
@@ -25,14 +25,11 @@ def run(out: Path, *overrides: str) -> dict:
 @pytest.fixture(scope="module")
 def drained(tmp_path_factory) -> dict[float, dict]:
     """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    return {
-        rolling: run(
-            tmp_path_factory.mktemp(f"rf{rolling}"),
-            f"rolling_friction={rolling}",
-            "sliding_friction=0.5",
-        )
-        for rolling in (0.1, 0.4)
-    }
+    runs = run_levels(
+        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
+    )
+    assert all(entry["status"] == "complete" for entry in runs.values()), runs
+    return runs
 
 
 def inserted(run_dir: Path) -> int:

@@ -8,7 +8,7 @@ import pytest
 from orchestrator.engine import parse_log
 from orchestrator.io import read_dump, read_series
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_workflow
+from tests.smoke.cli_run import run_levels
 
 pytestmark = pytest.mark.engine
 
@@ -18,12 +18,10 @@ SMOKE = REPO / "workflows" / "shear_box_smoke.yaml"
 @pytest.fixture(scope="module")
 def slumped(tmp_path_factory) -> dict[float, dict]:
     """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    runs = {}
-    for rolling in (0.1, 0.4):
-        out = tmp_path_factory.mktemp(f"rf{rolling}")
-        (entry,) = run_workflow(SMOKE, out, f"rolling_friction={rolling}", "sliding_friction=0.5")
-        assert entry["status"] == "complete", entry
-        runs[rolling] = entry
+    runs = run_levels(
+        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
+    )
+    assert all(entry["status"] == "complete" for entry in runs.values()), runs
     return runs
 
 

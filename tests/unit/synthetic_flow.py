@@ -8,11 +8,21 @@ radii; its slope angles are known exactly.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
 from orchestrator.experiments.rig import FrameSeries
 from orchestrator.io.frame import ParticleFrame
+from tests.unit.specs import experiment_spec
+
+
+def rig_spec(kind: str, radius: float | None = None, **geometry):
+    """The spec of ``kind`` at ``geometry`` for 2.5 mm spheres, or spheres of ``radius``."""
+    spec = experiment_spec(kind, **geometry)
+    if radius is None:
+        return spec
+    return replace(spec, material=spec.material.model_copy(update={"radius": radius}))
 
 
 def slab_bed(

@@ -9,11 +9,10 @@ from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.draw_down import layout
 from orchestrator.experiments.rig import FrameSeries
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
 from tests.unit.synthetic_flow import (
     discharge_series,
     merged,
+    rig_spec,
     slab_bed,
     synthetic_outputs_draw_down,
 )
@@ -21,21 +20,8 @@ from tests.unit.synthetic_flow import (
 DRAW_DOWN = get_experiment("draw_down")
 
 
-def spec_for(radius=0.0025, **geometry):
-    workflow = load_workflow(
-        {
-            "schema_version": 1,
-            "name": "draw-down-unit",
-            "material": {
-                "radius": radius,
-                "density": 2500,
-                "youngs_modulus": 5e6,
-                "poisson_ratio": 0.3,
-            },
-            "experiments": [{"kind": "draw_down", "geometry": geometry}],
-        }
-    )
-    return build_specs(workflow)[0]
+def spec_for(radius=None, **geometry):
+    return rig_spec("draw_down", radius, **geometry)
 
 
 def stl_triangles(text: str) -> np.ndarray:

@@ -5,28 +5,13 @@ from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.shear_box import layout
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
-from tests.unit.synthetic_flow import synthetic_outputs_shear_box
+from tests.unit.synthetic_flow import rig_spec, synthetic_outputs_shear_box
 
 SHEAR_BOX = get_experiment("shear_box")
 
 
-def spec_for(radius=0.0025, **geometry):
-    workflow = load_workflow(
-        {
-            "schema_version": 1,
-            "name": "shear-box-unit",
-            "material": {
-                "radius": radius,
-                "density": 2500,
-                "youngs_modulus": 5e6,
-                "poisson_ratio": 0.3,
-            },
-            "experiments": [{"kind": "shear_box", "geometry": geometry}],
-        }
-    )
-    return build_specs(workflow)[0]
+def spec_for(radius=None, **geometry):
+    return rig_spec("shear_box", radius, **geometry)
 
 
 def test_default_rig_scales_with_the_particle_diameter():
