@@ -20,7 +20,7 @@ from pydantic import Field, model_validator
 from orchestrator.deck import Scene, steps
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment, Geometry
-from orchestrator.experiments.cylinder_bed import cylinder_bed
+from orchestrator.experiments.cylinder_bed import bed_size, cylinder_bed
 from orchestrator.io import read_series
 from orchestrator.measures.compression import compression_curve
 from orchestrator.rigs import annulus, stl_text
@@ -69,9 +69,8 @@ class ConfinedCompression(Experiment):
     def scene(self, spec, dt: float) -> Scene:
         g: ConfinedCompressionGeometry = spec.geometry
         r_max = spec.material.max_radius
-        diameter = g.diameter_diameters * 2.0 * r_max
-        bed_height = g.fill_aspect * diameter
-        variables, files, warnings = cylinder_bed(spec, dt, diameter, bed_height)
+        _, bed_height = bed_size(spec)
+        variables, files, warnings = cylinder_bed(spec, dt)
         radius = variables["cylinder_radius"]
         travel_cap = g.max_strain * bed_height
         sample_steps = steps(1e-3 / g.samples_per_mm / g.piston_speed, dt)

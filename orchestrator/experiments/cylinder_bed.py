@@ -14,11 +14,17 @@ from orchestrator.rigs import open_cylinder, stl_text
 CYLINDER_FILE = "cylinder.stl"
 
 
-def cylinder_bed(
-    spec, dt: float, diameter: float, bed_height: float
-) -> tuple[dict[str, Any], dict[str, str], list[str]]:
-    """Template variables, the cylinder's STL and the particles-across warnings of a bed
-    of ``bed_height`` (at the assumed settled packing) in a cylinder of ``diameter``."""
+def bed_size(spec) -> tuple[float, float]:
+    """Cylinder diameter and settled bed height, m, from a geometry that states them as
+    ``diameter_diameters`` (particle diameters) and ``fill_aspect`` (height / diameter)."""
+    diameter = spec.geometry.diameter_diameters * 2.0 * spec.material.max_radius
+    return diameter, spec.geometry.fill_aspect * diameter
+
+
+def cylinder_bed(spec, dt: float) -> tuple[dict[str, Any], dict[str, str], list[str]]:
+    """Template variables, the cylinder's STL and the particles-across warnings of the bed
+    of ``bed_size(spec)`` (at the assumed settled packing)."""
+    diameter, bed_height = bed_size(spec)
     r_max = spec.material.max_radius
     radius = diameter / 2.0
     solid_volume = math.pi * radius**2 * bed_height * BED_PACKING

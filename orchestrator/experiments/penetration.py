@@ -19,7 +19,7 @@ from pydantic import Field
 
 from orchestrator.deck import Scene, steps
 from orchestrator.experiments.base import Experiment, Geometry, particles_across_warning
-from orchestrator.experiments.cylinder_bed import cylinder_bed
+from orchestrator.experiments.cylinder_bed import bed_size, cylinder_bed
 from orchestrator.io import read_series
 from orchestrator.measures.penetration import penetration_curve
 from orchestrator.rigs import cone, open_cylinder, stl_text, translated
@@ -60,9 +60,8 @@ class Penetration(Experiment):
     def scene(self, spec, dt: float) -> Scene:
         g: PenetrationGeometry = spec.geometry
         r_max = spec.material.max_radius
-        diameter = g.diameter_diameters * 2.0 * r_max
-        bed_height = g.fill_aspect * diameter
-        variables, files, warnings = cylinder_bed(spec, dt, diameter, bed_height)
+        _, bed_height = bed_size(spec)
+        variables, files, warnings = cylinder_bed(spec, dt)
         rod_radius = g.rod_diameters * r_max
         tip_height = rod_radius / math.tan(math.radians(g.cone_angle_deg / 2.0))
         depth = g.depth_fraction * bed_height
@@ -96,7 +95,7 @@ class Penetration(Experiment):
 
     def evaluate(self, outputs: dict[str, Any], spec) -> dict[str, Any]:
         g: PenetrationGeometry = spec.geometry
-        bed_height = g.fill_aspect * g.diameter_diameters * 2.0 * spec.material.max_radius
+        _, bed_height = bed_size(spec)
         depths = [f * g.depth_fraction * bed_height for f in g.report_fractions]
         curve = penetration_curve(
             outputs["depth"], outputs["force"], depths, window=spec.material.max_radius
