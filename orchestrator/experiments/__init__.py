@@ -8,6 +8,7 @@ from orchestrator.experiments.bulk_density import BulkDensity
 from orchestrator.experiments.cone import Cone
 from orchestrator.experiments.confined_compression import ConfinedCompression
 from orchestrator.experiments.direct_shear import DirectShear
+from orchestrator.experiments.discharge import Discharge
 from orchestrator.experiments.draw_down import DrawDown
 from orchestrator.experiments.drop_test import DropTest
 from orchestrator.experiments.funnel import Funnel
@@ -32,6 +33,7 @@ REGISTRY: dict[str, Experiment] = {
         Penetration(),
         DrawDown(),
         ShearBox(),
+        Discharge(),
     )
 }
 
