@@ -1,45 +1,25 @@
 """The lifting-cylinder test on the real engine, reduced to 500 particles."""
 
-import contextlib
-import io
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from orchestrator.cli import main
 from orchestrator.io import read_dump
 from tests.conftest import REPO
+from tests.smoke.cli_run import run_levels
 
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "lifting_cylinder_smoke.yaml"
 
 
-def run_cli(out: Path, *overrides: str) -> dict:
-    argv = ["run", str(SMOKE), "--format", "json", "--out", str(out)]
-    for item in overrides:
-        argv += ["--set", item]
-    buffer = io.StringIO()
-    with contextlib.redirect_stdout(buffer):
-        status = main(argv)
-    assert status == 0, buffer.getvalue()
-    (entry,) = json.loads(buffer.getvalue())
-    return entry
-
-
 @pytest.fixture(scope="module")
 def heaps(tmp_path_factory) -> dict[float, dict]:
     """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    return {
-        rolling: run_cli(
-            tmp_path_factory.mktemp(f"rf{rolling}"),
-            f"rolling_friction={rolling}",
-            "sliding_friction=0.5",
-        )
-        for rolling in (0.1, 0.4)
-    }
+    return run_levels(
+        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
+    )
 
 
 def test_both_runs_complete_with_a_heap_in_the_plausible_range(heaps):
