@@ -118,9 +118,6 @@ def layout(spec) -> DischargeLayout:
         f"{orifice:.4g} m leaves less than 2 particle diameters of bottom around the orifice "
         f"in a {width:.4g} m bin; give at most {width - 4 * d:.4g} m",
     )
-    require(
-        fill_height >= 2 * d, "fill_height", f"{fill_height:.4g} m is below 2 particle diameters"
-    )
     return DischargeLayout(
         **vars(bed_layout(spec.material, (width, width), fill_height)),
         bin_width=width,

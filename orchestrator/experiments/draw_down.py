@@ -129,9 +129,6 @@ def layout(spec) -> DrawDownLayout:
         f"{opening:.4g} m leaves less than 2 particle diameters of plate on each side "
         f"of the slot in a {width:.4g} m wide box; give at most {width - 4 * d:.4g} m",
     )
-    require(
-        fill_height >= 2 * d, "fill_height", f"{fill_height:.4g} m is below 2 particle diameters"
-    )
     require(plate_z >= 2 * d, "lower_height", f"{plate_z:.4g} m is below 2 particle diameters")
     bed = bed_layout(spec.material, (width, depth), fill_height, plate_z)
     return DrawDownLayout(

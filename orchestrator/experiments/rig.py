@@ -79,6 +79,9 @@ def bed_layout(material, footprint: tuple[float, float], fill_height: float, bas
     """The BedLayout of a poured bed ``fill_height`` high over a rectangular ``footprint``
     (m x m) standing at ``base_z``, inserted a particle radius clear of the walls."""
     r = material.max_radius
+    require(
+        fill_height >= 4 * r, "fill_height", f"{fill_height:.4g} m is below 2 particle diameters"
+    )
     width, depth = footprint
     particles = bed_particles(width * depth * fill_height, material)
     area = (width - 2.1 * r) * (depth - 2.1 * r)

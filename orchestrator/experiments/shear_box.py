@@ -90,9 +90,6 @@ def layout(spec) -> ShearBoxLayout:
     fill_height = scaled(g.fill_height, 20.0, d)
     require(length >= 4 * d, "length", f"{length:.4g} m is below 4 particle diameters")
     require(depth >= 2 * d, "depth", f"{depth:.4g} m holds no particle row; give at least 2 d")
-    require(
-        fill_height >= 2 * d, "fill_height", f"{fill_height:.4g} m is below 2 particle diameters"
-    )
     return ShearBoxLayout(
         **vars(bed_layout(spec.material, (length, depth), fill_height)),
         length=length,
