@@ -1,11 +1,12 @@
-# GSMC example (chapter §1.9): sliding and rolling friction of 2.5 mm spheres from two
-# tests whose isolines cross: the lifting-cylinder angle answers to both frictions, the
-# rotating-drum dynamic angle mostly to sliding friction. A Sobol start of 8 parameter
-# sets, then batches of 2 proposed by expected improvement, at most 16 sets (32 smoke
-# runs). Measured here: see the closing note of issue 7; a few minutes on 2 cores.
+# GSMC example (chapter §1.9): sliding and rolling friction of 2.5 mm spheres from
+# two tests and four measures: the lifting-cylinder angle, and the draw-down test's
+# lower-box heap angle, upper-box shear angle and mass flow rate (Roessler et al. 2019).
+# A Sobol start of 8 parameter sets, then
+# batches of 2 proposed by expected improvement, at most 16 sets (32 smoke runs).
+# The targets were made by these decks themselves at sliding 0.5, rolling 0.2 (seed 1),
+# so the answer is known: a check of the method, not of a material. Each set runs a
+# 500-sphere lifting cylinder (~6 s) and an ~1800-sphere draw-down slab (~15 s).
 #   demcal calibrate workflows/gsmc_example.yaml && demcal report runs/gsmc-example
-# The targets were made by these decks themselves at sliding 0.5, rolling 0.15 (seed 1),
-# so the answer is known: a check of the method, not of a material.
 schema_version: 1
 name: gsmc-example
 engine: {executable: liggghts, timeout_s: 300}
@@ -21,16 +22,19 @@ contact:
   wall_sliding_friction: 0.5
   wall_rolling_friction: 0.3
 parameters:
-  sliding_friction: {low: 0.2, high: 0.8}
-  rolling_friction: {low: 0.02, high: 0.3}
+  sliding_friction: {low: 0.3, high: 0.8}
+  rolling_friction: {low: 0.05, high: 0.4}
 experiments:
   - kind: lifting_cylinder
     geometry: {particles: 500, fill_aspect: 0.6, lift_speed: 0.025}
-    targets: {aor_deg: {value: 21.8, error: 1.5}}
-  - kind: rotating_drum
-    geometry: {particles: 500, length: 0.035, froude: 9.0e-3, spin_up_revolutions: 0.15,
-               measure_revolutions: 0.2, frames: 6}
-    targets: {dynamic_aor_deg: {value: 45.1, error: 2.0}}
+    targets: {aor_deg: {value: 23.3, error: 1.5}}
+  - kind: draw_down
+    geometry: {width: 0.14, depth: 0.04, opening_width: 0.025, fill_height: 0.035,
+               lower_height: 0.06}
+    targets:
+      aor_lower_deg: {value: 30.8, error: 2.0}
+      shear_angle_upper_deg: {value: 43.8, error: 2.5}
+      mass_flow_rate_kg_s: {value: 0.280, error: 0.02}
 calibration: {method: gsmc, budget: 16, batch: 2, seed: 0}
 executor: {kind: local, workers: 2}
 output: runs/gsmc-example
