@@ -1,0 +1,540 @@
+"""Calibration efficiency: runs to an answer for five calibrators on the same problems.
+
+Methods: demcal's full factorial (8 x 8) and GSMC, a plain random search, and two peers
+installed from PyPI into a separate environment, GrainLearning's iterative Bayesian
+filter and ACCES (``coexist``, CMA-ES), driven through their Python APIs by
+bench/peers_runner.py with that environment's interpreter. Problems
+(bench/problems.py): analytic two-parameter stand-ins for the bulk measures, the
+crossing pair, three measures, the crossing pair with scatter, an ill-posed pair and a
+region where runs fail.
+
+For each method and problem: the runs until every measure is inside its band at an
+evaluated point ("never" within the budget), the runs spent, the unit-box distance of the
+method's answer to the hidden truth, whether the answer is truly inside every band, the
+distance to the factorial's answer, the wall time and (demcal) the verdict. Prints the
+table and writes bench/out/calibration_efficiency.{csv,json,png} (the chart: best
+cumulative error of the evaluated points against runs, one panel per problem).
+
+    .venv/bin/python bench/calibration_efficiency.py                 # 3 seeds; ACCES on 1
+    .venv/bin/python bench/calibration_efficiency.py --acces-seeds 3 # ACCES on all (slow)
+    .venv/bin/python bench/calibration_efficiency.py --no-peers      # demcal and random only
+    .venv/bin/python bench/calibration_efficiency.py --chart-only    # redraw from the JSON
+
+The peers' environment: see bench/README.md ("Calibration efficiency"). ACCES runs each
+evaluation in a new Python process (about 0.4 s of CPU here), which dominates its wall
+time on analytic problems; its runs are niced.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import problems
+
+HERE = Path(__file__).resolve().parent
+PEERS_PYTHON = HERE / ".venv-peers" / "bin" / "python"
+METHODS = ("factorial", "random", "gsmc", "grainlearning", "acces")
+LABELS = {
+    "factorial": "factorial 8x8 (demcal)",
+    "random": "random search",
+    "gsmc": "GSMC (demcal)",
+    "grainlearning": "GrainLearning IBF",
+    "acces": "ACCES (CMA-ES)",
+}
+COLORS = {
+    "factorial": "tab:gray",
+    "random": "tab:olive",
+    "gsmc": "tab:blue",
+    "grainlearning": "tab:green",
+    "acces": "tab:red",
+}
+#: One factorial grid spacing in the unit box: an answer this close "matches" it.
+MATCH = 1.0 / 7.0
+
+
+# --- demcal's methods and the random baseline (this environment) -------------------------
+def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, batch: int):
+    from orchestrator.calibrate import GSMC, Factorial, Target
+
+    targets = {m: Target(value=t, error=problem.errors[m]) for m, t in problem.targets.items()}
+    if method == "factorial":
+        cal = Factorial(problems.SPACE, targets, levels=8)
+    else:
+        cal = GSMC(problems.SPACE, targets, budget=budget, batch=batch, seed=seed)
+    rng = np.random.default_rng([seed, 0])
+    points = []
+    while not cal.done:
+        asked = cal.ask()
+        if not asked:
+            break
+        for params in asked:
+            values = problem.evaluate(params, rng)
+            if values is None:
+                cal.tell(params, failed="unstable")
+            else:
+                cal.tell(params, values)
+            points.append({"params": params, "measures": values, "failed": failed(values)})
+    result = cal.result()
+    return {
+        "points": points,
+        "answer": result.parameters,
+        "answer_kind": "least cumulative error on the surrogates, inside the overlap",
+        "verdict": result.verdict,
+        "stop": result.stop_reason,
+    }
+
+
+def random_case(problem: problems.Problem, seed: int, budget: int):
+    rng = np.random.default_rng([seed, 3])
+    points = []
+    for unit in rng.random((budget, len(problems.NAMES))):
+        params = problems.from_unit(unit)
+        values = problem.evaluate(params, rng)
+        points.append({"params": params, "measures": values, "failed": failed(values)})
+    ok = [p for p in points if p["measures"] is not None]
+    best = min(ok, key=lambda p: problem.cumulative(p["measures"]))
+    return {
+        "points": points,
+        "answer": best["params"],
+        "answer_kind": "best evaluated point",
+        "stop": f"budget of {budget} runs spent",
+    }
+
+
+def failed(values) -> str | None:
+    return "unstable" if values is None else None
+
+
+def timed(fn, *args) -> dict:
+    start = time.perf_counter()
+    case = fn(*args)
+    case["wall_s"] = time.perf_counter() - start
+    return case
+
+
+# --- the peers (their own environment) ---------------------------------------------------
+def launch_peers(args) -> list[tuple[str, subprocess.Popen, Path]]:
+    """Start the peer runners in the background; ACCES split over ``--jobs`` processes."""
+    runner = [str(args.peers_python), str(HERE / "peers_runner.py")]
+    budget = ["--budget", str(args.budget)]
+    groups = [("grainlearning", list(args.problems), args.seeds)]
+    acces_seeds = args.seeds[: args.acces_seeds]
+    for k in range(args.jobs):
+        names = list(args.problems)[k :: args.jobs]
+        if names:
+            groups.append(("acces", names, acces_seeds))
+    started = []
+    args.out.mkdir(parents=True, exist_ok=True)
+    for k, (method, names, seeds) in enumerate(groups):
+        log = args.out / f"calibration_efficiency_{method}_{k}.log"
+        cmd = [*runner, method, "--problems", *names, "--seeds", *map(str, seeds), *budget]
+        proc = subprocess.Popen(
+            ["nice", "-n", "10", *cmd],
+            stdout=subprocess.PIPE,
+            stderr=log.open("w"),
+            text=True,
+        )
+        started.append((method, proc, log))
+    return started
+
+
+def collect_peers(started) -> tuple[list[dict], dict[str, str]]:
+    cases, versions = [], {}
+    for method, proc, log in started:
+        out, _ = proc.communicate()
+        try:
+            data = json.loads(out.strip().splitlines()[-1])
+        except (json.JSONDecodeError, IndexError):
+            tail = " | ".join(log.read_text().strip().splitlines()[-3:])
+            versions.setdefault(method, f"runner failed (exit {proc.returncode}): {tail}")
+            continue
+        versions[method] = data["version"]
+        for case in data["cases"]:
+            case["method"] = method
+            cases.append(case)
+    return cases, versions
+
+
+def peers_unavailable(args) -> str | None:
+    if not Path(args.peers_python).is_file():
+        return (
+            f"{args.peers_python} does not exist: create the peers' environment as "
+            "bench/README.md says (python3 -m venv bench/.venv-peers && "
+            "bench/.venv-peers/bin/pip install grainlearning coexist)"
+        )
+    return None
+
+
+# --- metrics ----------------------------------------------------------------------------
+def score(case: dict, problem: problems.Problem, factorial_answer: dict | None) -> dict:
+    points = case.get("points", [])
+    hits = [i for i, p in enumerate(points) if problem.inside(p["measures"])]
+    best, curve = np.inf, []
+    for p in points:
+        if p["measures"] is not None:
+            best = min(best, problem.cumulative(p["measures"]))
+        curve.append(best)
+    answer = case.get("answer")
+    row = {
+        "runs_to_band": hits[0] + 1 if hits else None,
+        "runs": len(points),
+        "failed": sum(1 for p in points if p["measures"] is None),
+        "curve": curve,
+    }
+    if answer:
+        clean = {m: problems.measure(m, answer) for m in problem.errors}
+        answer_in_band = not problem.fails(answer) and problem.inside(clean)
+        row.update(
+            param_error=problems.unit_distance(answer, problems.TRUTH),
+            to_band_region=(
+                0.0 if answer_in_band else problems.distance_to_feasible(problem, answer)
+            ),
+            answer_in_band=answer_in_band,
+            answer_error=problem.cumulative(clean),
+            vs_factorial=(
+                problems.unit_distance(answer, factorial_answer) if factorial_answer else None
+            ),
+        )
+    return row
+
+
+def run_all(args) -> dict:
+    peers_started, peer_note = [], peers_unavailable(args)
+    if not args.no_peers and peer_note is None:
+        peers_started = launch_peers(args)
+    cases = []
+    for name in args.problems:
+        problem = problems.PROBLEMS[name]
+        for seed in args.seeds:
+            print(f"  {name} seed {seed}: factorial, random, gsmc", file=sys.stderr, flush=True)
+            fixed = {"problem": name, "seed": seed}
+            cases.append(
+                {
+                    "method": "factorial",
+                    **fixed,
+                    **timed(demcal_case, "factorial", problem, seed, 0, 1),
+                }
+            )
+            cases.append(
+                {"method": "random", **fixed, **timed(random_case, problem, seed, args.budget)}
+            )
+            cases.append(
+                {
+                    "method": "gsmc",
+                    **fixed,
+                    **timed(demcal_case, "gsmc", problem, seed, args.budget, args.batch),
+                }
+            )
+    versions = {}
+    if peers_started:
+        print("  waiting for the peers (GrainLearning, ACCES)", file=sys.stderr, flush=True)
+        peer_cases, versions = collect_peers(peers_started)
+        cases += peer_cases
+    elif not args.no_peers:
+        versions = dict.fromkeys(("grainlearning", "acces"), f"not run: {peer_note}")
+    return {
+        "budget": args.budget,
+        "batch": args.batch,
+        "seeds": args.seeds,
+        "acces_seeds": args.seeds[: args.acces_seeds],
+        "truth": problems.TRUTH,
+        "versions": versions,
+        "cases": cases,
+    }
+
+
+# --- the table ---------------------------------------------------------------------------
+def median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def summarise(data: dict) -> list[dict]:
+    factorial = {
+        (c["problem"], c["seed"]): c.get("answer")
+        for c in data["cases"]
+        if c["method"] == "factorial"
+    }
+    rows = []
+    for name in dict.fromkeys(c["problem"] for c in data["cases"]):
+        problem = problems.PROBLEMS[name]
+        for method in METHODS:
+            cases = [c for c in data["cases"] if c["method"] == method and c["problem"] == name]
+            if not cases:
+                note = data["versions"].get(method, "")
+                if note.startswith(("not run", "runner failed")):
+                    rows.append({"problem": name, "method": method, "note": note})
+                continue
+            broken = [c["error"] for c in cases if c.get("error")]
+            scored = [
+                score(c, problem, factorial.get((name, c["seed"])))
+                for c in cases
+                if not c.get("error")
+            ]
+            row = {"problem": name, "method": method, "seeds": len(cases)}
+            if broken:
+                row["note"] = f"could not be driven: {broken[0]}"
+            if scored:
+                to_band = [s["runs_to_band"] for s in scored]
+                hits = [r for r in to_band if r is not None]
+                # "never" counts as more than the budget when taking the median
+                middle = statistics.median([r if r is not None else np.inf for r in to_band])
+                row.update(
+                    runs_to_band=None if np.isinf(middle) else middle,
+                    runs_to_band_range=(min(hits), max(hits)) if hits else None,
+                    hits=len(hits),
+                    runs=median([s["runs"] for s in scored]),
+                    failed=median([s["failed"] for s in scored]),
+                    param_error=median([s.get("param_error") for s in scored]),
+                    to_band_region=median([s.get("to_band_region") for s in scored]),
+                    answer_in_band=sum(bool(s.get("answer_in_band")) for s in scored),
+                    vs_factorial=median([s.get("vs_factorial") for s in scored]),
+                    wall_s=median([c["wall_s"] for c in cases]),
+                    unique=problem.unique,
+                )
+                verdicts = [c["verdict"] for c in cases if c.get("verdict")]
+                if verdicts:
+                    row["verdict"] = ", ".join(
+                        f"{v}" + (f" x{verdicts.count(v)}" if len(set(verdicts)) > 1 else "")
+                        for v in dict.fromkeys(verdicts)
+                    )
+            rows.append(row)
+    return rows
+
+
+COLUMNS = (
+    ("problem", "problem"),
+    ("method", "method"),
+    ("runs_to_band", "runs to band"),
+    ("hits", "hit"),
+    ("runs", "runs spent"),
+    ("param_error", "param err"),
+    ("to_band_region", "to region"),
+    ("answer_in_band", "ans in band"),
+    ("vs_factorial", "vs factorial"),
+    ("wall_s", "wall s"),
+    ("verdict", "verdict"),
+)
+
+
+def cell(row: dict, key: str) -> str:
+    if "note" in row and key == "runs_to_band" and "runs" not in row:
+        return row["note"]
+    value = row.get(key)
+    seeds = row.get("seeds", 0)
+    if key == "method":
+        return LABELS[value]
+    if key == "runs_to_band":
+        if value is None:
+            return "never" if "runs" in row else ""
+        low, high = row["runs_to_band_range"]
+        spread = f" [{low}-{high}]" if seeds > 1 and low != high else ""
+        return f"{value:g}{spread}"
+    if key in ("hits", "answer_in_band"):
+        return f"{value}/{seeds}" if "runs" in row else ""
+    if key == "param_error" and value is not None:
+        return f"{value:.3f}" + ("" if row["unique"] else " (not unique)")
+    if isinstance(value, float):
+        return f"{value:.3f}" if key != "wall_s" else f"{value:.1f}"
+    return "" if value is None else str(value)
+
+
+def table(rows: list[dict]) -> str:
+    body = [[cell(r, k) for k, _ in COLUMNS] for r in rows]
+    heads = [h for _, h in COLUMNS]
+    widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(heads)]
+    widths[2] = min(widths[2], 16)  # a long note may overflow its column
+    line = "  ".join(h.ljust(w) for h, w in zip(heads, widths, strict=True))
+    out = [line, "-" * len(line)]
+    previous = None
+    for r, b in zip(rows, body, strict=True):
+        if previous is not None and r["problem"] != previous:
+            out.append("")
+        previous = r["problem"]
+        out.append("  ".join(c.ljust(w) for c, w in zip(b, widths, strict=True)).rstrip())
+    return "\n".join(out)
+
+
+def write_csv(rows: list[dict], path: Path) -> None:
+    keys = [k for k, _ in COLUMNS] + ["seeds", "failed", "note"]
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(keys)
+        for r in rows:
+            values = []
+            for k in keys:
+                v = r.get(k)
+                if k == "runs_to_band" and v is None and "runs" in r:
+                    v = "never"
+                values.append("" if v is None else (f"{v:.4g}" if isinstance(v, float) else v))
+            writer.writerow(values)
+
+
+def goals(rows: list[dict]) -> list[str]:
+    """The two claims to check, problem by problem, stated whichever way they come out."""
+    by = {(r["problem"], r["method"]): r for r in rows}
+    lines = []
+    for name in dict.fromkeys(r["problem"] for r in rows):
+        g, f = by.get((name, "gsmc")), by.get((name, "factorial"))
+        if not g or not f or "runs" not in g:
+            continue
+        third = f["runs"] / 3
+        match = g.get("vs_factorial")
+        ok = g["runs"] <= third and match is not None and match <= MATCH
+        text = (
+            f"{name}: GSMC spent {g['runs']:g} runs (a third of the factorial's is {third:.1f}), "
+            f"its answer is {match:.3f} from the factorial's (match <= {MATCH:.3f}): "
+            f"{'yes' if ok else 'NO'}"
+        )
+        mine = g["runs_to_band"] if g["runs_to_band"] is not None else np.inf
+        for peer in ("grainlearning", "acces"):
+            p = by.get((name, peer))
+            if not p or "runs" not in p:
+                text += f"; vs {peer}: not run"
+                continue
+            theirs = p["runs_to_band"] if p["runs_to_band"] is not None else np.inf
+            verdict = "fewer" if mine < theirs else ("as many" if mine == theirs else "MORE")
+            text += f"; {verdict} runs to band than {peer} ({cell(g, 'runs_to_band')} vs "
+            text += f"{cell(p, 'runs_to_band')})"
+        lines.append(text)
+    return lines
+
+
+# --- the chart ---------------------------------------------------------------------------
+def chart(data: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    names = list(dict.fromkeys(c["problem"] for c in data["cases"]))
+    ncols = 3
+    nrows = -(-(len(names) + 1) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(15, 4.4 * nrows), squeeze=False)
+    floor = 1e-3
+    budget = data["budget"]
+    for ax, name in zip(axes.flat, names, strict=False):
+        problem = problems.PROBLEMS[name]
+        for method in METHODS:
+            cases = [
+                c
+                for c in data["cases"]
+                if c["method"] == method and c["problem"] == name and not c.get("error")
+            ]
+            if not cases:
+                continue
+            curves = []
+            for c in cases:
+                s = score(c, problem, None)
+                curve = np.full(budget, np.nan)
+                values = np.maximum(np.array(s["curve"][:budget], dtype=float), floor)
+                curve[: len(values)] = values
+                curves.append(curve)
+                if "answer_error" in s:
+                    ax.plot(
+                        s["runs"],
+                        max(s["answer_error"], floor),
+                        marker="*",
+                        markersize=11,
+                        color=COLORS[method],
+                        markeredgecolor="black",
+                        markeredgewidth=0.5,
+                        linestyle="none",
+                        zorder=5,
+                    )
+            curves = np.array(curves)
+            runs = np.arange(1, budget + 1)
+            with warnings.catch_warnings():  # runs before the first complete one: all NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
+                mid = np.nanmedian(np.where(np.isinf(curves), np.nan, curves), axis=0)
+            ax.step(runs, mid, where="post", color=COLORS[method], lw=1.8, label=LABELS[method])
+            if len(curves) > 1:
+                ax.fill_between(
+                    runs,
+                    np.nanmin(curves, axis=0),
+                    np.nanmax(curves, axis=0),
+                    step="post",
+                    color=COLORS[method],
+                    alpha=0.12,
+                    lw=0,
+                )
+        ax.axhline(1.0, color="black", lw=0.8, ls="--")
+        ax.text(budget, 1.0, "one measure at its band edge ", ha="right", va="bottom", fontsize=8)
+        ax.set_yscale("log")
+        ax.set_ylim(floor * 0.7, None)
+        ax.set_xlim(0, budget + 2)
+        ax.set_title(f"{name}: {problem.description}", fontsize=10)
+        ax.set_xlabel("runs")
+        ax.set_ylabel("best cumulative error so far")
+        ax.grid(True, which="major", alpha=0.3)
+    legend_ax = axes.flat[len(names)]
+    legend_ax.axis("off")
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    star = plt.Line2D(
+        [], [], marker="*", color="gray", markeredgecolor="black", linestyle="none", markersize=11
+    )
+    legend_ax.legend(
+        [*handles, star],
+        [*labels, "the method's answer (noise-free error)\nat the runs it spent"],
+        loc="center",
+        fontsize=10,
+        frameon=False,
+        title=(
+            f"median over seeds {data['seeds']} (ACCES: {data['acces_seeds']}),\n"
+            "shade = range; cumulative error = sum ((y - t) / e)^2,\nfloored at 1e-3"
+        ),
+    )
+    for ax in list(axes.flat)[len(names) + 1 :]:
+        ax.axis("off")
+    fig.suptitle("Calibration efficiency: best cumulative error of the evaluated points", y=0.995)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problems", nargs="+", default=list(problems.PROBLEMS))
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument("--acces-seeds", type=int, default=1, help="how many of --seeds")
+    parser.add_argument("--budget", type=int, default=64, help="the factorial's 8 x 8 runs")
+    parser.add_argument("--batch", type=int, default=2, help="GSMC proposals per round")
+    parser.add_argument("--jobs", type=int, default=2, help="ACCES runner processes")
+    parser.add_argument("--peers-python", type=Path, default=PEERS_PYTHON)
+    parser.add_argument("--no-peers", action="store_true")
+    parser.add_argument("--chart-only", action="store_true")
+    parser.add_argument("--out", type=Path, default=HERE / "out")
+    args = parser.parse_args(argv)
+    unknown = [p for p in args.problems if p not in problems.PROBLEMS]
+    if unknown:
+        parser.error(f"unknown problem(s) {unknown}; known: {', '.join(problems.PROBLEMS)}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = args.out / "calibration_efficiency"
+    if args.chart_only:
+        data = json.loads(stem.with_suffix(".json").read_text())
+    else:
+        data = run_all(args)
+        stem.with_suffix(".json").write_text(json.dumps(data, indent=1))
+    rows = summarise(data)
+    print(table(rows))
+    for method, note in data["versions"].items():
+        print(f"{LABELS[method]}: {note}")
+    print()
+    print("\n".join(goals(rows)), flush=True)
+    write_csv(rows, stem.with_suffix(".csv"))
+    chart(data, stem.with_suffix(".png"))
+    print(f"wrote {stem}.csv, .json and .png", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
