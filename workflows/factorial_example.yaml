@@ -35,6 +35,6 @@ experiments:
       aor_lower_deg: {value: 30.8, error: 2.0}
       shear_angle_upper_deg: {value: 43.8, error: 2.5}
       mass_flow_rate_kg_s: {value: 0.280, error: 0.02}
-calibration: {method: factorial, levels: 4}
+calibration: {method: factorial, levels: 4, widen: 1.0}   # bands widened by the fitted scatter
 executor: {kind: local, workers: 2}
 output: runs/factorial-example

@@ -35,6 +35,6 @@ experiments:
       aor_lower_deg: {value: 30.8, error: 2.0}
       shear_angle_upper_deg: {value: 43.8, error: 2.5}
       mass_flow_rate_kg_s: {value: 0.280, error: 0.02}
-calibration: {method: gsmc, budget: 16, batch: 2, seed: 0}
+calibration: {method: gsmc, budget: 16, batch: 2, seed: 0, widen: 1.0}
 executor: {kind: local, workers: 2}
 output: runs/gsmc-example

@@ -256,4 +256,35 @@ def _no_overlap_advice(conflicts, unreachable, bands, targets, open_points, nois
             f"the bands of {pairs} do not meet: no parameter set satisfies both; the least "
             "cumulative error is given as a compromise"
         )
-    return "; ".join(parts) or "the bands do not all meet at one point"
+    if not parts:
+        group = _smallest_disjoint_group(bands, targets, open_points)
+        parts.append(
+            "every two bands meet, but no parameter set lies in all of "
+            f"{', '.join(group)} at once; the least cumulative error is given as a compromise"
+        )
+    noisy = [
+        f"{name} (+-{noise[name]:.3g} against a band of +-{targets[name].error:g})"
+        for name in targets
+        if noise.get(name, 0.0) > 0.5 * targets[name].error
+    ]
+    if noisy:
+        parts.append(
+            "the runs scatter by a large part of the band for "
+            + ", ".join(noisy)
+            + ": repeat each set (calibration.repeats) and widen the bands by the spread "
+            "(calibration.widen), or use more particles"
+        )
+    return "; ".join(parts)
+
+
+def _smallest_disjoint_group(bands, targets, open_points) -> list[str]:
+    """The fewest measures whose bands have no point in common."""
+    names = list(targets)
+    for size in range(3, len(names) + 1):
+        for group in itertools.combinations(names, size):
+            inside = open_points.copy()
+            for name in group:
+                inside &= bands.inside[name]
+            if not inside.any():
+                return list(group)
+    return names

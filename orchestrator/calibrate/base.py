@@ -131,7 +131,7 @@ class Calibrator:
             values = [
                 float(o.measures[name])
                 for o in group
-                if o.ok and o.measures.get(FLOW_MEASURE, True) is not False
+                if o.ok and bool(o.measures.get(FLOW_MEASURE, True))
             ]
             if values:
                 xs.append(key)
@@ -157,11 +157,16 @@ class Calibrator:
         return surfaces
 
     def spread(self) -> dict[str, float]:
-        """Mean repeat standard deviation of each targeted measure (0 without repeats)."""
+        """Scatter of each targeted measure: the mean standard deviation over repeated
+        seeds, or without repeats the noise the surface fitted (``Surface.noise_std``)."""
         out = {}
         for name in self.targets:
             _, _, std = self.measure_table(name)
-            out[name] = float(std.mean()) if len(std) else 0.0
+            repeated = std[std > 0]
+            if len(repeated):
+                out[name] = float(repeated.mean())
+            else:
+                out[name] = self.surfaces()[name].noise_std if len(std) >= 2 else 0.0
         return out
 
     def blocked(self):
