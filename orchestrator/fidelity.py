@@ -38,6 +38,7 @@ radius makes a rung ineligible instead).
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
 import math
@@ -51,8 +52,10 @@ import numpy as np
 import yaml
 
 from orchestrator.checks import GENERIC_MEASURES
-from orchestrator.errors import ConfigError
+from orchestrator.engine import LOG_NAME
+from orchestrator.errors import ConfigError, ReadError
 from orchestrator.experiments import get_experiment
+from orchestrator.io.enginelog import read_particle_steps
 from orchestrator.measures.overlap import OVERLAP_WARNING_RATIO
 from orchestrator.workflow import (
     FidelityLadderConfig,
@@ -160,10 +163,13 @@ class LadderReport:
             )
             if k["recommended"] is None:
                 lines.append(f"{head}; no recommendation: {k['reason']}")
+            elif k["recommended"] == k["reference"]:
+                lines.append(f"{head}; recommended: the most faithful rung itself")
             else:
                 lines.append(
                     f"{head}; recommended {k['recommended']} "
-                    f"({_seconds(k['recommended_wall_time_s'])}, {k['speedup']:.2g}x faster)"
+                    f"({_seconds(k['recommended_wall_time_s'])}, {k['speedup']:.2g}x faster, "
+                    f"{k['work_ratio']:.2g}x less {k['ranked_by'].replace('_', '-')})"
                 )
             lines.extend(f"    note: {note}" for note in k["notes"])
         c = self.combined
@@ -173,10 +179,12 @@ class LadderReport:
                 for p, v in c["overrides"].items()
             )
             lines.append(f"  recommended overrides: {shown}")
-        if c.get("estimated_speedup") is not None:
+        speedup = c.get("estimated_speedup")
+        if speedup is not None:
+            ratio = f"{speedup:.2g}x faster" if speedup >= 1 else f"{1 / speedup:.2g}x slower"
             lines.append(
-                f"  combination: ~{c['estimated_speedup']:.2g}x faster than the workflow as "
-                "given (estimated, knobs taken as independent)"
+                f"  combination: ~{ratio} than the workflow as given "
+                "(estimated from the rungs, knobs taken as independent)"
             )
         lines.extend(f"  note: {note}" for note in c.get("notes", []))
         if self.files:
@@ -377,6 +385,7 @@ def run_ladder(
         )
         rows[rung.name] = sweep.rows
         stopped |= sweep.stopped
+    _add_particle_steps(rows, out_dir)
     given = {r.name for r in rungs if {row["id"] for row in rows.get(r.name, [])} == as_given}
     config_experiment = base.experiment(label)
     report = summarise(
@@ -395,6 +404,16 @@ def run_ladder(
     if write:
         write_report(report)
     return report
+
+
+def _add_particle_steps(rows: dict[str, list[dict]], out_dir: Path) -> None:
+    """Each complete run's steps x atoms from its engine log: a cost independent of load."""
+    for row in itertools.chain.from_iterable(rows.values()):
+        if row["status"] == "complete" and "particle_steps" not in row:
+            try:
+                row["particle_steps"] = read_particle_steps(out_dir / row["run_dir"] / LOG_NAME)
+            except ReadError as exc:
+                log.debug("no particle-steps for %s: %s", row["id"], exc)
 
 
 def measure_units(kind: str) -> dict[str, str]:
@@ -450,6 +469,7 @@ def summarise(
                 "failures": ", ".join(f"{k} x{n}" for k, n in sorted(mine["failures"].items())),
                 **_mean_std("wall_time_s", mine["wall_time_s"]),
                 **_mean_std("loop_time_s", mine["loop_time_s"]),
+                **_mean_std("particle_steps", mine["particle_steps"]),
             }
             within_all = mine["complete"] == seeds and seeds > 0
             for m in kinds:
@@ -514,6 +534,7 @@ def _values(rows: list[dict], measures: dict[str, str]) -> dict[str, Any]:
         "failures": failures,
         "wall_time_s": [r["wall_time_s"] for r in complete if r.get("wall_time_s") is not None],
         "loop_time_s": [r["loop_time_s"] for r in complete if r.get("loop_time_s") is not None],
+        "particle_steps": [r["particle_steps"] for r in complete if "particle_steps" in r],
         "measures": per_measure,
     }
 
@@ -627,12 +648,13 @@ def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, A
             + ")"
         )
         return out
-    eligible = [r for r in records if r["acceptable"]]
-    best = min(eligible, key=lambda r: r["wall_time_s_mean"])
+    best, cost = cheapest(records)
     out |= {
         "recommended": best["rung"],
         "recommended_wall_time_s": best["wall_time_s_mean"],
         "speedup": ref["wall_time_s_mean"] / best["wall_time_s_mean"],
+        "work_ratio": ref[cost] / best[cost],
+        "ranked_by": cost.removesuffix("_mean"),
         "recommended_overrides": json.loads(best["overrides"]),
         "as_given_wall_time_s": next(
             (r["wall_time_s_mean"] for r in records if r["as_given"]), None
@@ -653,7 +675,48 @@ def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, A
             )
         elif r["overlap_too_large"]:
             out["notes"].append(f"{r['rung']}: overlap_too_large, not eligible")
+        elif not r["acceptable"]:
+            unresolved = [
+                f"{m} {r[f'{m}_deviation']:+.3g} +- {r[f'{m}_deviation_se']:.2g}"
+                for m in judged
+                if r[f"{m}_within"] is False
+                and r[f"{m}_tolerance"] is not None
+                and abs(r[f"{m}_deviation"]) - 2 * r[f"{m}_deviation_se"] <= r[f"{m}_tolerance"]
+            ]
+            if unresolved:
+                out["notes"].append(
+                    f"{r['rung']}: rejected, but within two standard errors of the tolerance "
+                    f"({'; '.join(unresolved)}): more seeds would tell"
+                )
     return out
+
+
+#: Rungs whose cost differs by less than this fraction count as equally cheap.
+COST_TIE = 0.01
+
+
+def cheapest(records: list[dict]) -> tuple[dict, str]:
+    """The acceptable rung of least engine work (particle-steps: the same whatever the
+    machine's load; wall time when unknown). Equally cheap rungs go to the most faithful,
+    then to the workflow as given, then to the least wall time. Returns the rung's record
+    and the cost column used."""
+    eligible = [r for r in records if r["acceptable"]]
+    cost = "particle_steps_mean" if _known(eligible, "particle_steps_mean") else "wall_time_s_mean"
+    least = min(r[cost] for r in eligible)
+    tied = [r for r in eligible if r[cost] <= least * (1 + COST_TIE)]
+    best = min(tied, key=lambda r: (not r["reference"], not r["as_given"], r["wall_time_s_mean"]))
+    return best, cost
+
+
+def _known(records: list[dict], column: str) -> bool:
+    return bool(records) and all(math.isfinite(_number(r.get(column))) for r in records)
+
+
+def _number(value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def _combine(rungs, knobs, records, judged, experiment_index: int) -> dict[str, Any]:
@@ -726,12 +789,35 @@ def write_report(report: LadderReport) -> list[Path]:
             )
         files.append(
             plot_measure_vs_knob(
-                group, charted, directory / f"measures_vs_{knob}.png", title=title, knob=knob
+                group,
+                charted,
+                directory / f"measures_vs_{knob}.png",
+                title=title,
+                knob=knob_label(group["overrides"], knob),
             )
         )
     report.files = [*files, directory / SUMMARY_NAME]
     (directory / SUMMARY_NAME).write_text(json.dumps(report.to_json(), indent=2))
     return report.files
+
+
+#: Units of the knob values charted on the x axis, by the last part of the override path.
+KNOB_UNITS = {
+    "youngs_modulus": "Pa",
+    "timestep_fraction": "of the Rayleigh time",
+    "settle_velocity": "m/s",
+    "settle_max_time_s": "s",
+}
+
+
+def knob_label(overrides, knob: str) -> str:
+    """The x-axis label of a knob: the one path its rungs set, with its unit."""
+    paths = {tuple(json.loads(text)) for text in overrides}
+    if len(paths) != 1 or len(next(iter(paths))) < 1:
+        return knob
+    name = next(iter(paths))[0].rsplit(".", 1)[-1]
+    unit = KNOB_UNITS.get(name, "m/s" if name.endswith("_speed") else "")
+    return f"{name} [{unit}]" if unit else name
 
 
 def apply_recommendation(

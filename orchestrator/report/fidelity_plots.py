@@ -81,6 +81,11 @@ def _save(fig, path: str | Path) -> Path:
     return path
 
 
+def _short_name(rung: str) -> str:
+    """``youngs_modulus=2e+07`` -> ``2e+07``: the axis already names the knob."""
+    return rung.split("=", 1)[1] if "=" in rung else rung
+
+
 def _plain_log_axis(ax, ticks=None) -> None:
     """A log x axis labelled in plain numbers (at ``ticks`` when given)."""
     from matplotlib.ticker import FuncFormatter, NullFormatter
@@ -121,7 +126,7 @@ def plot_runtime_deviation(
     fig, axes = _grid(plt, len(measures))
     time = np.array([_finite(v) for v in rows["wall_time_s_mean"]])
     time_err = _zero_if_nan(rows["wall_time_s_std"])
-    names = rows["rung"].tolist()
+    names = [_short_name(n) for n in rows["rung"]]
     for ax, m in zip(axes, measures, strict=True):
         deviation = np.abs([_finite(v) for v in rows[f"{m}_deviation"]])
         error = _zero_if_nan(rows[f"{m}_deviation_se"])
@@ -176,6 +181,8 @@ def plot_runtime_deviation(
                 color="tab:red",
             )
         _plain_log_axis(ax, ticks=_round_ticks(time[ok]))
+        if ok.any():
+            ax.set_xlim(np.nanmin(time[ok]) / 1.5, np.nanmax(time[ok]) * 2.0)
         ax.set_ylim(bottom=0)
         ax.set(xlabel="wall time per run [s]", ylabel=f"|{m} - most faithful|", title=m)
         ax.grid(True, which="both", alpha=0.3)

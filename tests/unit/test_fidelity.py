@@ -320,3 +320,57 @@ def test_ladder_schema_errors_name_the_field_and_what_is_allowed():
         load_workflow(data(**twice))
     with pytest.raises(ConfigError, match="experiment"):
         load_workflow(data(experiment="drum"))
+
+
+def rung_rows(wall, steps, aor, seeds=3):
+    return [
+        {
+            "status": "complete",
+            "wall_time_s": wall,
+            "loop_time_s": wall,
+            "particle_steps": steps,
+            "measures": {"aor_deg": aor + 0.1 * (k - 1)},
+        }
+        for k in range(seeds)
+    ]
+
+
+def test_cost_is_engine_work_and_equal_work_goes_to_the_most_faithful_rung():
+    """Wall times on a shared machine scatter; particle-steps do not."""
+    rungs = [
+        Rung("loose", "settle", {"a": 1}),
+        Rung("given", "settle", {"a": 2}),
+        Rung("tight", "settle", {"a": 3}, reference=True),
+        Rung("fewer_steps", "settle", {"a": 4}),
+    ]
+    rows = {
+        "loose": rung_rows(8.0, 1000, 30.0),
+        "given": rung_rows(11.0, 1000, 30.0),
+        "tight": rung_rows(12.0, 1000, 30.0),
+        "fewer_steps": rung_rows(13.0, 800, 33.0),  # cheaper work, but 3 deg off
+    }
+    report = summarise(
+        rungs,
+        rows,
+        None,
+        measures={"aor_deg": "deg"},
+        targets={"aor_deg": 1.0},
+        ladder=FidelityLadderConfig(),
+        seeds=3,
+        as_given={"given"},
+    )
+    knob = report.knobs["settle"]
+    assert knob["recommended"] == "tight"
+    assert knob["ranked_by"] == "particle_steps"
+    rows["fewer_steps"] = rung_rows(13.0, 800, 30.5)
+    report = summarise(
+        rungs,
+        rows,
+        None,
+        measures={"aor_deg": "deg"},
+        targets={"aor_deg": 1.0},
+        ladder=FidelityLadderConfig(),
+        seeds=3,
+    )
+    assert report.knobs["settle"]["recommended"] == "fewer_steps"
+    assert report.knobs["settle"]["work_ratio"] == pytest.approx(1000 / 800)

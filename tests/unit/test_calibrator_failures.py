@@ -1,0 +1,136 @@
+"""Where calibrators fail (issue 8), on the analytic stand-ins: both calibrators must say
+so honestly, or the test pins down the failure that bench/README.md reports.
+
+- one measure over two parameters: ambiguous, the feasible set is a strip;
+- conflicting targets: no_overlap, naming what cannot be met;
+- a discontinuous response (a flow test that arches at high friction): honest only when
+  the run reports ``flowed``; a jump in the value alone is smoothed over;
+- noise larger than the band: the fitted noise says so, the verdict does not.
+"""
+
+import numpy as np
+import pytest
+
+from orchestrator.calibrate import GSMC, Factorial, Target
+from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
+
+CALIBRATORS = {
+    "factorial": lambda targets: Factorial(SPACE, targets, levels=8),
+    "gsmc": lambda targets: GSMC(SPACE, targets, budget=24, batch=2, seed=0),
+}
+ARCHING_FRICTION = 0.6
+
+
+def band(measure, error, at=TRUTH):
+    return Target(value=measure(at), error=error)
+
+
+def flow_rate(p) -> float:
+    """Falls with friction while the material flows (kg/s)."""
+    return 0.6 - 0.4 * p["sliding_friction"] - 0.2 * p["rolling_friction"]
+
+
+def arches(p) -> bool:
+    return p["sliding_friction"] > ARCHING_FRICTION
+
+
+def noisy(seed: int, aor_sd: float, mass_sd: float) -> dict:
+    """The angle and mass stand-ins with Gaussian run-to-run scatter."""
+    rng = np.random.default_rng(seed)
+    return {
+        "aor_deg": lambda p: angle(p) + aor_sd * rng.normal(),
+        "mass_kg": lambda p: mass(p) + mass_sd * rng.normal(),
+    }
+
+
+def rate_with_jump(p) -> float:
+    """What a discharge run measures: no flow at all once the orifice arches."""
+    return 0.0 if arches(p) else flow_rate(p)
+
+
+@pytest.mark.parametrize("method", CALIBRATORS)
+def test_one_measure_over_two_parameters_is_ambiguous(method):
+    result = drive(CALIBRATORS[method]({"aor_deg": band(angle, 0.5)}))
+    assert result.verdict == "ambiguous"
+    assert "cannot pin down 2" in result.analysis.advice
+    spans = [
+        (hi - lo) / (SPACE[n][1] - SPACE[n][0]) for n, (lo, hi) in result.analysis.extents.items()
+    ]
+    assert max(spans) > 0.4
+
+
+@pytest.mark.parametrize("method", CALIBRATORS)
+def test_conflicting_targets_have_no_overlap(method):
+    corner = {"sliding_friction": 0.1, "rolling_friction": 0.0}
+    other = {"sliding_friction": 0.9, "rolling_friction": 0.5}
+    targets = {
+        "aor_deg": Target(value=angle(corner) + 0.3, error=0.5),
+        "mass_kg": Target(value=mass(other) + 0.05, error=0.1),
+    }
+    result = drive(CALIBRATORS[method](targets))
+    assert result.verdict == "no_overlap"
+    named = set(result.analysis.unreachable) | {
+        m for pair in result.analysis.conflicts for m in pair
+    }
+    assert named & {"aor_deg", "mass_kg"}
+
+
+@pytest.mark.parametrize("method", CALIBRATORS)
+def test_a_jump_reported_as_flowed_false_gives_honest_answers(method):
+    flagged = {"aor_deg": angle, "rate_kg_s": rate_with_jump, "flowed": lambda p: not arches(p)}
+    reachable = {"aor_deg": band(angle, 0.5), "rate_kg_s": band(flow_rate, 0.02)}
+    result = drive(CALIBRATORS[method](reachable), measures=flagged)
+    assert result.verdict == "unique"
+    for name, truth in TRUTH.items():
+        assert result.parameters[name] == pytest.approx(truth, abs=0.05)
+    # a rate only reached where the orifice arches (the lowest flowing rate is 0.26)
+    unreachable = {"aor_deg": band(angle, 0.5), "rate_kg_s": Target(value=0.2, error=0.02)}
+    result = drive(CALIBRATORS[method](unreachable), measures=flagged)
+    assert result.verdict == "no_overlap"
+    assert "rate_kg_s never reaches" in result.analysis.advice
+
+
+@pytest.mark.parametrize("method", CALIBRATORS)
+def test_a_jump_in_the_value_alone_is_smoothed_into_a_false_answer(method):
+    """Known limitation: without ``flowed`` the surfaces interpolate across the jump, and
+    the band of an unreachable rate crosses the arching edge."""
+    unflagged = {"aor_deg": angle, "rate_kg_s": rate_with_jump}
+    unreachable = {"aor_deg": band(angle, 0.5), "rate_kg_s": Target(value=0.2, error=0.02)}
+    result = drive(CALIBRATORS[method](unreachable), measures=unflagged)
+    assert result.verdict != "no_overlap"
+    assert abs(result.parameters["sliding_friction"] - ARCHING_FRICTION) < 0.8 / 7
+
+
+def test_numpy_booleans_for_flowed_are_left_out_of_the_fits():
+    cal = Factorial(SPACE, {"rate_kg_s": band(flow_rate, 0.02)}, levels=4)
+    for p in cal.ask():
+        cal.tell(p, {"rate_kg_s": rate_with_jump(p), "flowed": np.bool_(not arches(p))})
+    _, rates, _ = cal.measure_table("rate_kg_s")
+    flowing = [p for p in cal.grid if not arches(p)]
+    assert len(rates) == len(flowing) == 8 and rates.min() > 0.0
+
+
+def test_noise_larger_than_the_band_shows_in_the_fitted_noise_but_not_in_the_verdict():
+    """Known limitation: with run-to-run scatter 10x the measurement errors, a 4x4
+    factorial still says ``unique`` and its feasible extent can miss the truth, while the
+    surfaces' fitted noise (the signal a verdict could use) is far above the errors."""
+    targets = {"aor_deg": band(angle, 0.5), "mass_kg": band(mass, 0.1)}
+    misses = 0
+    for seed in range(3):
+        cal = Factorial(SPACE, targets, levels=4)
+        result = drive(cal, measures=noisy(seed, 5.0, 1.0))
+        noise = {name: s.noise_std for name, s in cal.surfaces().items()}
+        assert noise["aor_deg"] > 3 * targets["aor_deg"].error
+        assert noise["mass_kg"] > 3 * targets["mass_kg"].error
+        if result.verdict == "unique":
+            extents = result.analysis.extents
+            misses += any(not lo <= TRUTH[n] <= hi for n, (lo, hi) in extents.items())
+    assert misses >= 1
+
+
+def test_noise_three_times_the_band_is_averaged_out_by_a_full_grid():
+    targets = {"aor_deg": band(angle, 0.5), "mass_kg": band(mass, 0.1)}
+    result = drive(Factorial(SPACE, targets, levels=6), measures=noisy(0, 1.5, 0.3))
+    assert result.verdict == "unique"
+    for name, truth in TRUTH.items():
+        assert result.parameters[name] == pytest.approx(truth, abs=0.8 / 5)
