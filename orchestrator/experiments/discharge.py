@@ -25,6 +25,7 @@ particles across, chapter §1.5.2, and the walls stay 10 d away from it).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -84,8 +85,10 @@ class DischargeLayout(BedLayout):
 
     @property
     def above_orifice(self) -> Box:
-        """A square inside the orifice, a particle diameter clear of its rim."""
-        half = max(self.orifice_diameter / 2 - self.diameter, self.orifice_diameter / 4)
+        """The square inscribed in the orifice shrunk by a particle diameter: its corners
+        stay clear of the rim, where the dead zones rest."""
+        clear = max(self.orifice_diameter / 2 - self.diameter, self.orifice_diameter / 4)
+        half = clear / math.sqrt(2.0)
         return Box((-half, half), (-half, half), (0.0, self.top))
 
     @property

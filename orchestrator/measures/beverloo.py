@@ -8,7 +8,8 @@ through a circular orifice of diameter ``D0`` does not depend on the fill height
 with the bulk density ``rho_b``, the particle diameter ``d``, a discharge coefficient
 ``C`` (0.55-0.65 for spheres) and ``k`` (1-3) for the empty annulus at the orifice rim.
 ``W^(2/5)`` is linear in ``D0``; that line gives the start of a least-squares fit of
-``C`` and ``k`` on ``W`` itself. Left free, the exponent is expected near 2.5.
+``C`` and ``k`` on ``W`` itself. Left free, the exponent is expected near 2.5; it is
+fitted together with its own ``k`` and needs four or more orifices (NaN below that).
 """
 
 from __future__ import annotations
@@ -63,8 +64,12 @@ def fit_beverloo(
     def free(x, coefficient, k, exponent):
         return beverloo_rate(x, coefficient, k, bulk_density, diameter, exponent)
 
-    (_, k_free, exponent), cov = curve_fit(free, d0, w, p0=(coefficient, k, EXPONENT), maxfev=20000)
-    spread = math.sqrt(cov[2, 2]) if np.all(np.isfinite(cov)) else math.nan
+    k_free = exponent = spread = math.nan
+    if len(d0) >= 4:
+        (_, k_free, exponent), cov = curve_fit(
+            free, d0, w, p0=(coefficient, k, EXPONENT), maxfev=20000
+        )
+        spread = math.sqrt(cov[2, 2]) if np.all(np.isfinite(cov)) else math.nan
     return BeverlooFit(
         discharge_coefficient=float(coefficient),
         annulus_k=float(k),

@@ -8,6 +8,7 @@ from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.discharge import DischargeOutputs, layout
+from orchestrator.io.frame import ParticleFrame
 from tests.unit.synthetic_flow import (
     LATTICE_PACKING,
     discharge_series,
@@ -87,3 +88,28 @@ def test_an_arched_orifice_is_reported_not_raised():
     assert measures["flowed"] is False
     assert measures["mass_flow_rate_kg_s"] == 0.0
     assert math.isnan(measures["discharge_time_s"])
+
+
+def test_particles_resting_on_the_rim_of_a_drained_orifice_are_no_arch():
+    spec = spec_for()
+    lay = layout(spec)
+    opened = synthetic_outputs_discharge(spec).opened
+    ring_radius = lay.orifice_diameter / 2 + 0.55 * lay.diameter
+    angles = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    ring = np.column_stack(
+        [
+            ring_radius * np.cos(angles),
+            ring_radius * np.sin(angles),
+            np.full(24, lay.diameter / 2),
+        ]
+    )
+    frame = ParticleFrame.from_arrays(ring, lay.diameter / 2, masses=np.full(24, 1e-4))
+    total = float(opened.masses.sum())
+    time, passed = discharge_series(0.2, total - 24e-4)
+    outputs = DischargeOutputs(
+        opened,
+        frame,
+        {"elapsed": time, "mass_bin": total - passed, "deleted_mass": passed},
+        {"deleted": np.array([len(opened) - 24.0]), "deleted_mass": passed[-1:]},
+    )
+    assert DISCHARGE.evaluate(outputs, spec)["flowed"] is True

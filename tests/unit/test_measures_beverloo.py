@@ -50,3 +50,10 @@ def test_rates_vanish_below_the_empty_annulus():
 def test_bad_inputs_are_clear_errors(orifices, rates, match):
     with pytest.raises(MeasureError, match=match):
         fit_beverloo(orifices, np.array(rates), RHO, D)
+
+
+def test_three_orifices_fit_c_and_k_but_leave_the_free_exponent_open():
+    rates = beverloo_rate(ORIFICES[:3], 0.58, 1.5, RHO, D)
+    fit = fit_beverloo(ORIFICES[:3], rates, RHO, D)
+    assert_allclose(fit.discharge_coefficient, 0.58, rtol=1e-6)
+    assert np.isnan(fit.free_exponent)
