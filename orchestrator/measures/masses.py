@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from orchestrator.errors import MeasureError
 from orchestrator.io.frame import ParticleFrame
+from orchestrator.measures.density import particle_masses
 
 
 @dataclass(frozen=True)
@@ -51,13 +51,6 @@ class RegionTally:
     @property
     def total_count(self) -> int:
         return sum(self.counts.values()) + self.outside
-
-
-def particle_masses(frame: ParticleFrame) -> np.ndarray:
-    """The frame's particle masses; a dump without the ``mass`` column cannot give them."""
-    if frame.masses is None:
-        raise MeasureError("region masses need particle masses; dump the 'mass' column")
-    return frame.masses
 
 
 def tally_regions(frame: ParticleFrame, regions: dict[str, Box]) -> RegionTally:
