@@ -120,6 +120,8 @@ class LadderReport:
     combined: dict[str, Any]
     #: measure -> bool, count or float
     kinds: dict[str, str] = field(default_factory=dict)
+    #: rung -> its run directories (relative to ``out_dir``)
+    runs: dict[str, list[str]] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
     stopped: bool = False
 
@@ -142,6 +144,7 @@ class LadderReport:
                 "judged": self.judged,
                 "knobs": self.knobs,
                 "combined": self.combined,
+                "runs": self.runs,
                 "stopped": self.stopped,
                 "files": [str(p) for p in self.files],
             }
@@ -401,6 +404,7 @@ def run_ladder(
     )
     report.workflow, report.experiment, report.kind = base.name, label, config_experiment.kind
     report.out_dir, report.stopped = out_dir, stopped
+    report.runs = {name: [row["run_dir"] for row in found] for name, found in rows.items()}
     if write:
         write_report(report)
     return report
