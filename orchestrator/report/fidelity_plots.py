@@ -147,7 +147,7 @@ def plot_runtime_deviation(
                 names[k],
                 (time[k], deviation[k]),
                 textcoords="offset points",
-                xytext=(5, 5),
+                xytext=(5, 5 if k % 2 == 0 else -11),
                 fontsize=7,
             )
         front = rows[f"{m}_pareto"].fillna(False).astype(bool).to_numpy() & ok

@@ -349,28 +349,22 @@ def test_cost_is_engine_work_and_equal_work_goes_to_the_most_faithful_rung():
         "tight": rung_rows(12.0, 1000, 30.0),
         "fewer_steps": rung_rows(13.0, 800, 33.0),  # cheaper work, but 3 deg off
     }
-    report = summarise(
-        rungs,
-        rows,
-        None,
-        measures={"aor_deg": "deg"},
-        targets={"aor_deg": 1.0},
-        ladder=FidelityLadderConfig(),
-        seeds=3,
-        as_given={"given"},
-    )
-    knob = report.knobs["settle"]
-    assert knob["recommended"] == "tight"
-    assert knob["ranked_by"] == "particle_steps"
+
+    def knob():
+        report = summarise(
+            rungs,
+            rows,
+            None,
+            measures={"aor_deg": "deg"},
+            targets={"aor_deg": 1.0},
+            ladder=FidelityLadderConfig(),
+            seeds=3,
+            as_given={"given"},
+        )
+        return report.knobs["settle"]
+
+    assert knob()["recommended"] == "tight"
+    assert knob()["ranked_by"] == "particle_steps"
     rows["fewer_steps"] = rung_rows(13.0, 800, 30.5)
-    report = summarise(
-        rungs,
-        rows,
-        None,
-        measures={"aor_deg": "deg"},
-        targets={"aor_deg": 1.0},
-        ladder=FidelityLadderConfig(),
-        seeds=3,
-    )
-    assert report.knobs["settle"]["recommended"] == "fewer_steps"
-    assert report.knobs["settle"]["work_ratio"] == pytest.approx(1000 / 800)
+    assert knob()["recommended"] == "fewer_steps"
+    assert knob()["work_ratio"] == pytest.approx(1000 / 800)
