@@ -273,22 +273,31 @@ def shape_warnings(spec: RunSpec, text: str) -> list[str]:
 
 #: An insertion command: the text up to its distribution template, and the rest.
 _INSERTION = re.compile(r"^(fix \S+ \S+ insert/\S+ .*?distributiontemplate \S+)(.*)$", re.MULTILINE)
+#: Insertion attempts per clump (LIGGGHTS' default is 50).
+CLUMP_INSERT_ATTEMPTS = 1000
 
 
-def with_random_orientation(text: str) -> str:
-    """Every insertion command of ``text`` told to orient each clump at random.
+def clump_insertions(text: str) -> str:
+    """Every insertion command of ``text`` set up for clumps, unless it says otherwise.
 
-    LIGGGHTS inserts a clump in its template's orientation unless the insertion says
-    ``orientation random`` (measured here: every tri_pyramid lay flat in the x-y plane),
-    which would bias the packing; the experiments' templates need not know.
+    ``orientation random``: LIGGGHTS inserts a clump in its template's orientation
+    otherwise (measured here: every tri_pyramid lay flat in the x-y plane), which biases
+    the packing. ``maxattempt``: the overlap check sees each sphere, so clumps fill a
+    region less densely; with the default 50 attempts per particle, 200 tri_pyramid clumps
+    of overlap 0.2 filled only 189 places at the experiments' insertion solid fraction of
+    0.2 (lifting_cylinder.INSERT_PACKING), with 1000 all of them. The experiments'
+    templates need not know.
     """
 
-    def oriented(match: re.Match) -> str:
-        if "orientation" in match.group(0):
-            return match.group(0)
-        return f"{match.group(1)} orientation random{match.group(2)}"
+    def for_clumps(match: re.Match) -> str:
+        head, tail = match.group(1), match.group(2)
+        if "orientation" not in match.group(0):
+            head += " orientation random"
+        if "maxattempt" not in match.group(0):
+            head += f" maxattempt {CLUMP_INSERT_ATTEMPTS}"
+        return head + tail
 
-    return _INSERTION.sub(oriented, text)
+    return _INSERTION.sub(for_clumps, text)
 
 
 def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
@@ -324,7 +333,7 @@ def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
             f"template {experiment.template}: {exc.message}; the experiment must provide it"
         ) from None
     if spec.material.is_clump:
-        text = with_random_orientation(text)
+        text = clump_insertions(text)
         scene.warnings.extend(shape_warnings(spec, text))
     if requested.fidelity.particle_scale is not None:
         scene.warnings.append(scale_note(requested, spec, scene, dt))

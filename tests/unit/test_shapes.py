@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import mean_particle_volume, particle_volume_of, render_text, timestep
+from orchestrator.deck import (
+    clump_insertions,
+    mean_particle_volume,
+    particle_volume_of,
+    render_text,
+    timestep,
+)
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import REGISTRY
 from orchestrator.io.frame import ParticleFrame
@@ -209,7 +215,7 @@ def test_every_experiment_renders_clumps_that_the_engine_integrates(kind, shape)
         assert f"nspheres {SPHERES_OF[shape]} " in line
     assert "fix integrate all multisphere allow_group_and_set yes" in text
     assert "nve/sphere" not in text
-    assert all(" orientation random " in line for line in inserts)
+    assert all(" orientation random maxattempt 1000 " in line for line in inserts)
     assert text.count("orientation random") == len(inserts)
 
 
@@ -279,3 +285,19 @@ def test_library_clumps_share_their_mass_equally(shape):
 def test_sphere_frames_keep_their_masses():
     frame = ParticleFrame.from_arrays(np.zeros((2, 3)), 0.0025, masses=np.array([1.0, 2.0]))
     assert with_sphere_masses(frame, Material(**MATERIAL)) is frame
+
+
+def test_clump_insertions_orient_at_random_try_harder_and_keep_what_a_deck_states():
+    text = (
+        "fix fill all insert/pack seed 10007 distributiontemplate pdd insert_every once\n"
+        "fix more all insert/rate/region seed 10009 distributiontemplate pdd orientation "
+        "template maxattempt 20 nparticles 5\n"
+        "fix pdd all particledistribution/discrete 10037 1 pt1 1.0\n"
+    )
+    changed = clump_insertions(text)
+    assert changed.splitlines()[0] == (
+        "fix fill all insert/pack seed 10007 distributiontemplate pdd orientation random "
+        "maxattempt 1000 insert_every once"
+    )
+    assert changed.splitlines()[1:] == text.splitlines()[1:]
+    assert clump_insertions(changed) == changed
