@@ -90,6 +90,7 @@ def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, 
         "answer_kind": "least cumulative error on the surrogates, inside the overlap",
         "verdict": result.verdict,
         "stop": result.stop_reason,
+        "spread": {"feasible extent": result.analysis.extents},
     }
 
 
@@ -409,6 +410,33 @@ def goals(rows: list[dict]) -> list[str]:
     return lines
 
 
+SHORT = {"sliding_friction": "s", "rolling_friction": "r"}
+
+
+def fmt(values: dict) -> str:
+    def one(v):
+        return f"{v[0]:.2f}..{v[1]:.2f}" if isinstance(v, list | tuple) else f"{v:.3g}"
+
+    return " ".join(f"{SHORT.get(k, k)}={one(v)}" for k, v in values.items())
+
+
+def spreads(data: dict, names=("noisy", "ill_posed")) -> list[str]:
+    """What each method answered on the problems where a single point says least, and
+    how it reported its uncertainty there."""
+    lines = [f"truth: {fmt(problems.TRUTH)} (on ill_posed one point of a valley)"]
+    for name in names:
+        for c in data["cases"]:
+            if c["problem"] != name or c.get("error") or c["method"] == "random":
+                continue
+            parts = [f"answer {fmt(c['answer'])}"]
+            if c.get("verdict"):
+                parts.append(c["verdict"])
+            parts += [f"{k} {fmt(v)}" for k, v in c.get("spread", {}).items()]
+            parts.append(f"stop: {c['stop']}")
+            lines.append(f"{name} seed {c['seed']} {LABELS[c['method']]}: " + "; ".join(parts))
+    return lines
+
+
 # --- the chart ---------------------------------------------------------------------------
 def chart(data: dict, path: Path) -> None:
     import matplotlib
@@ -432,13 +460,15 @@ def chart(data: dict, path: Path) -> None:
             ]
             if not cases:
                 continue
-            curves = []
+            curves, spent = [], 0
             for c in cases:
                 s = score(c, problem, None)
-                curve = np.full(budget, np.nan)
+                # a method that stopped keeps its best: the seeds' median never rises
                 values = np.maximum(np.array(s["curve"][:budget], dtype=float), floor)
+                curve = np.full(budget, values[-1] if len(values) else np.nan)
                 curve[: len(values)] = values
                 curves.append(curve)
+                spent = max(spent, len(values))
                 if "answer_error" in s:
                     ax.plot(
                         s["runs"],
@@ -451,24 +481,28 @@ def chart(data: dict, path: Path) -> None:
                         linestyle="none",
                         zorder=5,
                     )
-            curves = np.array(curves)
-            runs = np.arange(1, budget + 1)
-            with warnings.catch_warnings():  # runs before the first complete one: all NaN
+            curves = np.array(curves)[:, :spent]  # drawn as far as the longest seed went
+            runs = np.arange(1, spent + 1)
+            curves = np.where(np.isinf(curves), np.nan, curves)  # before a complete run
+            with warnings.catch_warnings():  # all NaN before the first complete run
                 warnings.simplefilter("ignore", RuntimeWarning)
-                mid = np.nanmedian(np.where(np.isinf(curves), np.nan, curves), axis=0)
-            ax.step(runs, mid, where="post", color=COLORS[method], lw=1.8, label=LABELS[method])
+                mid = np.nanmedian(curves, axis=0)
+                low, high = np.nanmin(curves, axis=0), np.nanmax(curves, axis=0)
+            label = LABELS[method] + (
+                "\n(one batch; curve in grid order)" if method == "factorial" else ""
+            )
+            ax.step(runs, mid, where="post", color=COLORS[method], lw=1.8, label=label)
             if len(curves) > 1:
                 ax.fill_between(
                     runs,
-                    np.nanmin(curves, axis=0),
-                    np.nanmax(curves, axis=0),
+                    low,
+                    high,
                     step="post",
                     color=COLORS[method],
                     alpha=0.12,
                     lw=0,
                 )
         ax.axhline(1.0, color="black", lw=0.8, ls="--")
-        ax.text(budget, 1.0, "one measure at its band edge ", ha="right", va="bottom", fontsize=8)
         ax.set_yscale("log")
         ax.set_ylim(floor * 0.7, None)
         ax.set_xlim(0, budget + 2)
@@ -482,9 +516,14 @@ def chart(data: dict, path: Path) -> None:
     star = plt.Line2D(
         [], [], marker="*", color="gray", markeredgecolor="black", linestyle="none", markersize=11
     )
+    edge = plt.Line2D([], [], color="black", lw=0.8, ls="--")
     legend_ax.legend(
-        [*handles, star],
-        [*labels, "the method's answer (noise-free error)\nat the runs it spent"],
+        [*handles, star, edge],
+        [
+            *labels,
+            "the method's answer (noise-free error)\nat the runs it spent",
+            "error 1: one measure at its band edge",
+        ],
         loc="center",
         fontsize=10,
         frameon=False,
@@ -529,7 +568,9 @@ def main(argv=None) -> int:
     for method, note in data["versions"].items():
         print(f"{LABELS[method]}: {note}")
     print()
-    print("\n".join(goals(rows)), flush=True)
+    print("\n".join(goals(rows)))
+    print()
+    print("\n".join(spreads(data)), flush=True)
     write_csv(rows, stem.with_suffix(".csv"))
     chart(data, stem.with_suffix(".png"))
     print(f"wrote {stem}.csv, .json and .png", file=sys.stderr)

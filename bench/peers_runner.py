@@ -33,6 +33,10 @@ ACCES_POPULATION = 8
 ACCES_TARGET_SIGMA = 0.1
 
 
+def named(values) -> dict[str, float]:
+    return dict(zip(problems.NAMES, map(float, values), strict=True))
+
+
 def point(params, values, failed=None) -> dict:
     return {"params": params, "measures": values, "failed": failed}
 
@@ -59,7 +63,7 @@ def grainlearning(problem: problems.Problem, seed: int, budget: int) -> dict:
     def run_sim(calib):
         data = []
         for row in calib.system.param_data:
-            params = dict(zip(problems.NAMES, map(float, row), strict=True))
+            params = named(row)
             values = problem.evaluate(params, rng)
             if values is None:
                 points.append(point(params, None, "unstable"))
@@ -104,9 +108,14 @@ def grainlearning(problem: problems.Problem, seed: int, budget: int) -> dict:
         if iterations < budget // num_samples
         else f"{iterations} iterations of {num_samples} samples"
     )
+    system = calibration.system
     return {
         "points": points,
         "answer": dict(zip(problems.NAMES, map(float, best), strict=True)),
+        "spread": {
+            "posterior mean": named(system.estimated_params[-1]),
+            "posterior CV": named(system.estimated_params_cv[-1]),
+        },
         "answer_kind": "most probable sample of the last iteration",
         "stop": stop,
         "sigma": float(np.ravel(calibration.system.sigma_max)[0]),
@@ -173,6 +182,10 @@ def acces(problem: problems.Problem, seed: int, budget: int) -> dict:
     return {
         "points": points,
         "answer": answer,
+        "spread": {
+            "CMA-ES mean": named(data.epochs.iloc[-1, : len(problems.NAMES)]),
+            "ACCES sigma": named(data.parameters["sigma"]),
+        },
         "answer_kind": "best evaluated point (least error)",
         "stop": stop,
         "epochs": int(data.num_epochs),
