@@ -222,10 +222,33 @@ def ladder_rungs(workflow: Workflow, label: str) -> list[Rung]:
     config = ladder_config(workflow)
     if config.rungs is None:
         return default_rungs(workflow, label, config.knobs)
+    varying = _varying_paths(config.rungs)
     return [
-        Rung(r.name, r.knob, dict(r.overrides), _single_value(r.overrides), r.reference)
+        Rung(
+            r.name,
+            r.knob,
+            dict(r.overrides),
+            _single_value({p: v for p, v in r.overrides.items() if p in varying[r.knob]}),
+            r.reference,
+        )
         for r in config.rungs
     ]
+
+
+def _varying_paths(rungs) -> dict[str, set[str]]:
+    """knob -> the override paths whose value differs between the knob's rungs (the
+    knob's own setting; the others are held fixed)."""
+    values: dict[str, dict[str, list]] = {}
+    for r in rungs:
+        for path in r.overrides:
+            values.setdefault(r.knob, {}).setdefault(path, [])
+    for r in rungs:
+        for path, seen in values[r.knob].items():
+            seen.append(json.dumps(r.overrides.get(path)))
+    return {
+        knob: {p for p, seen in paths.items() if len(set(seen)) > 1}
+        for knob, paths in values.items()
+    }
 
 
 def default_rungs(workflow: Workflow, label: str, knobs: list[str] | None = None) -> list[Rung]:
@@ -779,7 +802,7 @@ def write_report(report: LadderReport) -> list[Path]:
         varying = [
             m
             for m in report.judged
-            if report.kinds.get(m) == "bool" and group[f"{m}_mean"].nunique(dropna=False) > 1
+            if report.kinds.get(m) == "bool" and group[f"{m}_mean"].nunique() > 1
         ]
         charted = [*floats, *varying, *generic]
         if floats:
@@ -815,11 +838,13 @@ KNOB_UNITS = {
 
 
 def knob_label(overrides, knob: str) -> str:
-    """The x-axis label of a knob: the one path its rungs set, with its unit."""
-    paths = {tuple(json.loads(text)) for text in overrides}
-    if len(paths) != 1 or len(next(iter(paths))) < 1:
+    """The x-axis label of a knob: the one path whose value its rungs vary, with its unit."""
+    rungs = [json.loads(text) for text in overrides]
+    paths = {p for r in rungs for p in r}
+    varying = [p for p in paths if len({json.dumps(r.get(p)) for r in rungs}) > 1]
+    if len(varying) != 1:
         return knob
-    name = next(iter(paths))[0].rsplit(".", 1)[-1]
+    name = varying[0].rsplit(".", 1)[-1]
     unit = KNOB_UNITS.get(name, "m/s" if name.endswith("_speed") else "")
     return f"{name} [{unit}]" if unit else name
 

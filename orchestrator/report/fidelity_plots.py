@@ -240,6 +240,15 @@ def plot_measure_vs_knob(
                     color="0.35",
                 )
         _mark_special(ax, x, mean, rows)
+        for k in np.flatnonzero(~ok):
+            ax.annotate(
+                f"no result\n{rows['failures'].iloc[k]}".replace(", ", "\n"),
+                (x[k], 0.04),
+                xycoords=("data", "axes fraction"),
+                ha="center",
+                fontsize=7,
+                color="tab:red",
+            )
         if m == "max_overlap_ratio" and np.nanmax(mean) > 0.5 * OVERLAP_WARNING_RATIO:
             ax.axhline(OVERLAP_WARNING_RATIO, color="tab:red", ls=":", label="overlap_too_large")
         if numeric and (x > 0).all() and x.max() / x.min() >= 4:
