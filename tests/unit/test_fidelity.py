@@ -368,3 +368,27 @@ def test_cost_is_engine_work_and_equal_work_goes_to_the_most_faithful_rung():
     rows["fewer_steps"] = rung_rows(13.0, 800, 30.5)
     assert knob()["recommended"] == "fewer_steps"
     assert knob()["work_ratio"] == pytest.approx(1000 / 800)
+
+
+def test_the_runtime_overview_sets_every_experiment_on_one_axis(tmp_path):
+    from orchestrator.report.fidelity_plots import plot_runtime_overview
+
+    entries = [
+        {"label": "lifting_cylinder", "status": "complete", "wall_time_s": 8.0, "particles": 500},
+        {"label": "drop_test", "status": "complete", "wall_time_s": 0.6, "particles": 1},
+        {"label": "funnel", "status": "failed", "wall_time_s": 3.0, "note": "underfilled"},
+        {"label": "cone", "status": "no smoke workflow"},
+    ]
+    path = plot_runtime_overview(entries, tmp_path / "overview.png")
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_example_ladder_workflow_validates_with_a_reference_per_knob(repo):
+    wf = load_workflow(repo / "workflows" / "lifting_cylinder_fidelity.yaml")
+    rungs = ladder_rungs(wf, "lifting_cylinder")
+    workflows = {r.name: rung_workflow(wf, r, "lifting_cylinder") for r in rungs}
+    references = {
+        knob: reference_rung([r for r in rungs if r.knob == knob], workflows).name
+        for knob in ("particles", "lift_speed")
+    }
+    assert references == {"particles": "particles=1000", "lift_speed": "lift=0.0125"}
