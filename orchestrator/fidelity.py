@@ -502,11 +502,7 @@ def summarise(
             for m in kinds:
                 stats = _compare(mine["measures"][m], ref["measures"][m])
                 tolerance = _tolerance(judged.get(m), stats["reference_mean"])
-                within = (
-                    bool(abs(stats["deviation"]) <= tolerance)
-                    if tolerance is not None and math.isfinite(stats["deviation"])
-                    else None
-                )
+                within = _within(stats, tolerance, ladder.confidence)
                 record |= {
                     f"{m}_mean": stats["mean"],
                     f"{m}_std": stats["std"],
@@ -604,6 +600,18 @@ def judged_measures(
                     "source": "relative",
                 }
     return judged
+
+
+def _within(stats: dict[str, float], tolerance: float | None, confidence: float) -> bool | None:
+    """|deviation| + confidence x its standard error <= tolerance (None: not judged)."""
+    if tolerance is None or not math.isfinite(stats["deviation"]):
+        return None
+    margin = 0.0
+    if confidence > 0:
+        if not math.isfinite(stats["se"]):
+            return False  # one seed: no standard error to be confident with
+        margin = confidence * stats["se"]
+    return bool(abs(stats["deviation"]) + margin <= tolerance)
 
 
 def _tolerance(judge: dict | None, reference_mean: float) -> float | None:

@@ -581,7 +581,10 @@ class FidelityLadderConfig(Strict):
     (default: every knob that applies to the experiment). ``tolerance``: measure -> the
     largest deviation from the most faithful rung that is acceptable, in the measure's
     unit (``null``: report only); a measure without one is judged at its target's error,
-    else at ``relative_tolerance`` of the most faithful rung's value.
+    else at ``relative_tolerance`` of the most faithful rung's value. ``confidence``:
+    standard errors of the deviation (from the seeds) added to it before the comparison:
+    0 judges the mean deviation, 2 asks that a rung be within tolerance with ~95 %
+    confidence (more seeds then let cheaper rungs through).
     """
 
     experiment: str | None = None
@@ -590,6 +593,7 @@ class FidelityLadderConfig(Strict):
     rungs: list[FidelityRung] | None = Field(None, min_length=2)
     tolerance: dict[str, float | None] = Field(default_factory=dict)
     relative_tolerance: float = Field(0.05, gt=0)
+    confidence: float = Field(0.0, ge=0, description="standard errors")
 
     @model_validator(mode="after")
     def _consistent(self) -> FidelityLadderConfig:

@@ -392,3 +392,27 @@ def test_the_example_ladder_workflow_validates_with_a_reference_per_knob(repo):
         for knob in ("particles", "lift_speed")
     }
     assert references == {"particles": "particles=1000", "lift_speed": "lift=0.0125"}
+
+
+def test_with_confidence_a_rung_must_be_within_tolerance_by_its_standard_errors():
+    rungs = [Rung("coarse", "k", {"a": 1}), Rung("fine", "k", {"a": 2}, reference=True)]
+    rows = {"coarse": rung_rows(1.0, 100, 30.6), "fine": rung_rows(5.0, 500, 30.0)}
+
+    def recommended(confidence):
+        report = summarise(
+            rungs,
+            rows,
+            None,
+            measures={"aor_deg": "deg"},
+            targets={"aor_deg": 1.0},
+            ladder=FidelityLadderConfig(confidence=confidence),
+            seeds=3,
+        )
+        return report.knobs["k"]["recommended"]
+
+    # deviation 0.6, standard error sqrt(2 x 0.01 / 3) = 0.08
+    assert recommended(0.0) == "coarse"
+    assert recommended(2.0) == "coarse"
+    rows["coarse"] = rung_rows(1.0, 100, 30.95)
+    assert recommended(0.0) == "coarse"
+    assert recommended(2.0) == "fine"
