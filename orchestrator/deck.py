@@ -242,6 +242,13 @@ def scale_note(spec: RunSpec, modelled: RunSpec, scene: Scene, dt: float) -> str
             f"{count} particles ({spheres} spheres), predicted about "
             f"{spheres / (dt * SPHERE_STEPS_PER_S):.3g} s of engine time per simulated second"
         )
+    if scale.method == "exact":
+        parts.append("the particle count stays; rig lengths sized from the particles grow")
+    else:
+        parts.append(
+            "the rig stays where the geometry gives lengths in m or a particle count "
+            "(lengths in particle diameters grow)"
+        )
     parts.append("recalibrate after changing the size distribution (chapter §1.5.2)")
     return "; ".join(parts)
 
