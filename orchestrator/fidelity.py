@@ -162,7 +162,7 @@ class LadderReport:
         lines.append(f"  judged: {', '.join(judged) or 'nothing'}")
         for knob, k in self.knobs.items():
             head = (
-                f"  {knob}: most faithful {k['reference']} ({_seconds(k['reference_wall_time_s'])})"
+                f"  {knob}: most faithful {k['reference']} ({_seconds(k['reference_runtime_s'])})"
             )
             if k["recommended"] is None:
                 lines.append(f"{head}; no recommendation: {k['reason']}")
@@ -171,8 +171,8 @@ class LadderReport:
             else:
                 lines.append(
                     f"{head}; recommended {k['recommended']} "
-                    f"({_seconds(k['recommended_wall_time_s'])}, {k['speedup']:.2g}x faster, "
-                    f"{k['work_ratio']:.2g}x less {k['ranked_by'].replace('_', '-')})"
+                    f"({_seconds(k['recommended_runtime_s'])}, {k['speedup']:.2g}x faster; "
+                    f"measured wall times {k['wall_time_ratio']:.2g}x)"
                 )
             lines.extend(f"    note: {note}" for note in k["notes"])
         c = self.combined
@@ -517,6 +517,7 @@ def summarise(
             record["overlap_too_large"] = bool(overlaps) and max(overlaps) > OVERLAP_WARNING_RATIO
             record["acceptable"] = within_all and not record["overlap_too_large"]
             knob_records.append(record)
+        _add_runtime(knob_records)
         _mark_pareto(knob_records, judged)
         knobs[knob] = _recommend(knob_records, reference.name, judged)
         for record in knob_records:
@@ -648,11 +649,27 @@ def _compare(mine: list, reference: list) -> dict[str, float]:
     }
 
 
+def _add_runtime(records: list[dict]) -> None:
+    """``runtime_s``: each rung's engine work at the knob's mean throughput (total wall
+    time over total particle-steps), so that rungs compare at equal machine load; the
+    measured wall time where particle-steps are unknown."""
+    known = [r for r in records if r["complete"] and math.isfinite(r["particle_steps_mean"])]
+    if known and all(math.isfinite(r["wall_time_s_mean"]) for r in known):
+        seconds_per_step = sum(r["wall_time_s_mean"] for r in known) / sum(
+            r["particle_steps_mean"] for r in known
+        )
+        for r in records:
+            r["runtime_s"] = r["particle_steps_mean"] * seconds_per_step
+    else:
+        for r in records:
+            r["runtime_s"] = r["wall_time_s_mean"]
+
+
 def _mark_pareto(records: list[dict], judged: dict) -> None:
     """``<measure>_pareto``: no other rung of the knob is both faster and closer."""
     for m in judged:
         points = [
-            (r["wall_time_s_mean"], abs(r[f"{m}_deviation"]))
+            (r["runtime_s"], abs(r[f"{m}_deviation"]))
             if r["complete"] and math.isfinite(r[f"{m}_deviation"])
             else None
             for r in records
@@ -668,6 +685,7 @@ def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, A
     out = {
         "reference": reference,
         "reference_wall_time_s": ref["wall_time_s_mean"],
+        "reference_runtime_s": ref["runtime_s"],
         "recommended": None,
         "recommended_wall_time_s": None,
         "speedup": None,
@@ -687,13 +705,16 @@ def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, A
     out |= {
         "recommended": best["rung"],
         "recommended_wall_time_s": best["wall_time_s_mean"],
-        "speedup": ref["wall_time_s_mean"] / best["wall_time_s_mean"],
+        "recommended_runtime_s": best["runtime_s"],
+        "speedup": ref["runtime_s"] / best["runtime_s"],
+        "wall_time_ratio": ref["wall_time_s_mean"] / best["wall_time_s_mean"],
         "work_ratio": ref[cost] / best[cost],
         "ranked_by": cost.removesuffix("_mean"),
         "recommended_overrides": json.loads(best["overrides"]),
         "as_given_wall_time_s": next(
             (r["wall_time_s_mean"] for r in records if r["as_given"]), None
         ),
+        "as_given_cost_ratio": next((r[cost] / best[cost] for r in records if r["as_given"]), None),
         "deviations": {m: best[f"{m}_deviation"] for m in judged},
     }
     for m in judged:
@@ -755,8 +776,9 @@ def _number(value) -> float:
 
 
 def _combine(rungs, knobs, records, judged, experiment_index: int) -> dict[str, Any]:
-    """The recommended rungs of all knobs together, with an additive estimate of what the
-    combination deviates and saves (it is not run)."""
+    """The recommended rungs of all knobs together, with an estimate of what the
+    combination deviates (the knobs' deviations added) and saves (the product of each
+    knob's cost ratio, as-given over recommended, in the ranked cost); it is not run."""
     by_name = {r.name: r for r in rungs}
     overrides: dict[str, Any] = {}
     notes = []
@@ -772,10 +794,10 @@ def _combine(rungs, knobs, records, judged, experiment_index: int) -> dict[str, 
             overrides[path] = value
     speedup = 1.0
     for k in knobs.values():
-        if k["recommended"] is None or not k.get("as_given_wall_time_s"):
+        if k["recommended"] is None or not k.get("as_given_cost_ratio"):
             speedup = None
             break
-        speedup *= k["as_given_wall_time_s"] / k["recommended_wall_time_s"]
+        speedup *= k["as_given_cost_ratio"]
     deviation = {}
     for m in judged:
         parts = [

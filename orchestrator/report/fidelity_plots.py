@@ -124,8 +124,9 @@ def plot_runtime_deviation(
     """Wall time against |deviation from the most faithful rung|, one panel per measure."""
     plt = _pyplot()
     fig, axes = _grid(plt, len(measures))
-    time = np.array([_finite(v) for v in rows["wall_time_s_mean"]])
-    time_err = _zero_if_nan(rows["wall_time_s_std"])
+    time = np.array([_finite(v) for v in rows["runtime_s"]])
+    wall = np.array([_finite(v) for v in rows["wall_time_s_mean"]])
+    time_err = _zero_if_nan(rows["wall_time_s_std"]) * np.nan_to_num(time / wall, nan=1.0)
     names = [_short_name(n) for n in rows["rung"]]
     for ax, m in zip(axes, measures, strict=True):
         deviation = np.abs([_finite(v) for v in rows[f"{m}_deviation"]])
@@ -173,10 +174,10 @@ def plot_runtime_deviation(
         if failed:
             ax.text(
                 0.02,
-                0.97,
+                0.02,
                 "no result: " + ", ".join(failed),
                 transform=ax.transAxes,
-                va="top",
+                va="bottom",
                 fontsize=7,
                 color="tab:red",
             )
@@ -184,7 +185,11 @@ def plot_runtime_deviation(
         if ok.any():
             ax.set_xlim(np.nanmin(time[ok]) / 1.5, np.nanmax(time[ok]) * 2.0)
         ax.set_ylim(bottom=0)
-        ax.set(xlabel="wall time per run [s]", ylabel=f"|{m} - most faithful|", title=m)
+        ax.set(
+            xlabel="runtime per run [s], at equal load",
+            ylabel=f"|{m} - most faithful|",
+            title=m,
+        )
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
     fig.suptitle(title or "runtime against deviation")
@@ -201,7 +206,7 @@ def plot_measure_vs_knob(
     values = np.array([_finite(v) for v in rows["value"]])
     numeric = bool(np.isfinite(values).all())
     x = values if numeric else np.arange(len(rows), dtype=float)
-    times = [_finite(v) for v in rows["wall_time_s_mean"]]
+    times = [_finite(v) for v in rows["runtime_s"]]
     for ax, m in zip(axes, measures, strict=False):
         mean = np.array([_finite(v) for v in rows[f"{m}_mean"]])
         spread = _zero_if_nan(rows[f"{m}_std"])
@@ -279,6 +284,8 @@ def plot_runtime_overview(entries: list[dict], path: str | Path, *, title: str =
         parts = [f"{times[k]:.1f} s" if math.isfinite(times[k]) else "no time"]
         if e.get("particles"):
             parts.append(f"{e['particles']} particles")
+        if e.get("particle_steps"):
+            parts.append(f"{e['particle_steps']:.2g} particle-steps")
         if e.get("status") != "complete":
             parts.append(str(e.get("status")))
         if e.get("note"):
@@ -291,10 +298,10 @@ def plot_runtime_overview(entries: list[dict], path: str | Path, *, title: str =
             fontsize=8,
         )
     ax.set_yticks(y, [e["label"] for e in shown])
-    ax.set_xscale("log")
     finite = times[np.isfinite(times)]
+    _plain_log_axis(ax, ticks=_round_ticks(finite))
     if len(finite):
-        ax.set_xlim(finite.min() / 2, finite.max() * 6)
+        ax.set_xlim(finite.min() / 2, finite.max() * 4)
     ax.set_xlabel("wall time of one smoke run [s] (log)")
     ax.grid(True, axis="x", which="both", alpha=0.3)
     ax.set_title(title or "default smoke fidelity of every experiment")

@@ -181,6 +181,7 @@ def test_the_ladder_recommends_the_cheapest_rung_within_the_targets_error(task, 
     assert "particles" not in report.judged  # a count is reported, not judged
     assert report.judged["heap_formed"]["tolerance"] == 0.0
     assert report.recommended_overrides == {"experiments.0.geometry.particles": 400}
+    assert report.combined["estimated_speedup"] == pytest.approx(1.0)  # 400 is as given
     # 4 rungs x 3 seeds, each run once
     assert len(task.calls) == 12
 
