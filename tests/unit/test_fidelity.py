@@ -323,6 +323,21 @@ def test_ladder_schema_errors_name_the_field_and_what_is_allowed():
         load_workflow(data(experiment="drum"))
 
 
+def angle_knob(rungs, rows, knob, **ladder):
+    """The knob summary of rungs judged on aor_deg against a 1-degree target error."""
+    report = summarise(
+        rungs,
+        rows,
+        None,
+        measures={"aor_deg": "deg"},
+        targets={"aor_deg": 1.0},
+        ladder=FidelityLadderConfig(**ladder),
+        seeds=3,
+        as_given={"given"},
+    )
+    return report.knobs[knob]
+
+
 def rung_rows(wall, steps, aor, seeds=3):
     return [
         {
@@ -352,17 +367,7 @@ def test_cost_is_engine_work_and_equal_work_goes_to_the_most_faithful_rung():
     }
 
     def knob():
-        report = summarise(
-            rungs,
-            rows,
-            None,
-            measures={"aor_deg": "deg"},
-            targets={"aor_deg": 1.0},
-            ladder=FidelityLadderConfig(),
-            seeds=3,
-            as_given={"given"},
-        )
-        return report.knobs["settle"]
+        return angle_knob(rungs, rows, "settle")
 
     assert knob()["recommended"] == "tight"
     assert knob()["ranked_by"] == "particle_steps"
@@ -400,16 +405,7 @@ def test_with_confidence_a_rung_must_be_within_tolerance_by_its_standard_errors(
     rows = {"coarse": rung_rows(1.0, 100, 30.6), "fine": rung_rows(5.0, 500, 30.0)}
 
     def recommended(confidence):
-        report = summarise(
-            rungs,
-            rows,
-            None,
-            measures={"aor_deg": "deg"},
-            targets={"aor_deg": 1.0},
-            ladder=FidelityLadderConfig(confidence=confidence),
-            seeds=3,
-        )
-        return report.knobs["k"]["recommended"]
+        return angle_knob(rungs, rows, "k", confidence=confidence)["recommended"]
 
     # deviation 0.6, standard error sqrt(2 x 0.01 / 3) = 0.08
     assert recommended(0.0) == "coarse"
