@@ -118,8 +118,11 @@ class LiftingCylinder(Experiment):
         return read_dump(Path(run_dir) / FINAL_DUMP)
 
     def evaluate(self, outputs: ParticleFrame, spec) -> dict[str, Any]:
+        """The heap's angle; ``particles`` counts bodies (a clump's spheres count once)."""
         result = angle_of_repose(outputs)
-        return {**result.as_measures(), "particles": len(outputs)}
+        clump = spec.material.clump
+        spheres_per_body = len(clump.radii) if clump is not None else 1
+        return {**result.as_measures(), "particles": len(outputs) // spheres_per_body}
 
 
 def raise_small_rig(diameter: float, r_max: float) -> None:
