@@ -3,7 +3,8 @@
 A point of the parameter box is inside measure i's band when
 ``|y_i(p) - t_i| <= e_i + widen * s_i`` (target ``t_i`` with error ``e_i``, repeat
 spread ``s_i``). The feasible region is the intersection of all bands; the answer is
-the point of least cumulative error ``sum_i w_i ((y_i - t_i) / e_i)^2`` inside it.
+the point of least cumulative error ``sum_i w_i ((y_i - t_i) / e_i)^2`` inside it, taken
+in expectation over the surfaces' posterior (so an unexplored corner is not the answer).
 
 Verdicts: ``unique`` when the feasible region spans at most ``unique_extent`` of every
 parameter's range; ``ambiguous`` when it is larger (one measure over two parameters is
@@ -69,6 +70,14 @@ class Bands:
     inside: dict[str, np.ndarray]
     blocked: np.ndarray
     cumulative: np.ndarray
+    #: ``sum_i w_i (s_i / e_i)^2`` from the surfaces' posterior std: large where no run is
+    uncertainty: np.ndarray | None = None
+
+    @property
+    def expected(self) -> np.ndarray:
+        """The expected cumulative error under the posterior (mean term plus variance term):
+        the answer is chosen on it, so it stays where runs support the surfaces."""
+        return self.cumulative if self.uncertainty is None else self.cumulative + self.uncertainty
 
     @property
     def feasible(self) -> np.ndarray:
@@ -92,14 +101,17 @@ def evaluate_bands(
     spread = spread or {}
     values, inside = {}, {}
     cumulative = np.zeros(len(points))
+    uncertainty = np.zeros(len(points))
     for name, target in targets.items():
-        mean, _ = predictors[name](points)
+        mean, std = predictors[name](points)
         values[name] = mean
         band = target.error + widen * spread.get(name, 0.0)
         inside[name] = np.abs(mean - target.value) <= band
-        cumulative += weights.get(name, 1.0) * ((mean - target.value) / target.error) ** 2
+        weight = weights.get(name, 1.0)
+        cumulative += weight * ((mean - target.value) / target.error) ** 2
+        uncertainty += weight * (np.asarray(std) / target.error) ** 2
     mask = blocked(points) if blocked is not None else np.zeros(len(points), dtype=bool)
-    return Bands(points, values, inside, mask, cumulative)
+    return Bands(points, values, inside, mask, cumulative, uncertainty)
 
 
 def analyse(
@@ -127,7 +139,7 @@ def analyse(
     pool = feasible if feasible.any() else open_points
     if not pool.any():
         pool = np.ones(len(points), dtype=bool)
-    index = np.flatnonzero(pool)[np.argmin(bands.cumulative[pool])]
+    index = np.flatnonzero(pool)[np.argmin(bands.expected[pool])]
     best_unit = points[index]
     best = space.from_unit(best_unit)[0]
     predicted = {name: float(v[index]) for name, v in bands.values.items()}
