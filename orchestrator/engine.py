@@ -81,8 +81,9 @@ class LogSummary:
         return [text for m, text in self.markers if m == marker]
 
 
-def parse_log(text: str) -> LogSummary:
-    summary = LogSummary()
+def parse_log(text: str, columns: list[str] | None = None) -> LogSummary:
+    """Parse a log, or a later part of one whose thermo ``columns`` were already seen."""
+    summary = LogSummary(columns=list(columns or []))
     for raw in text.splitlines():
         line = raw.strip()
         if not line:
@@ -189,6 +190,7 @@ def run_engine(
 
 def _wait(proc, timeout_s, log_path, on_progress, stop) -> str | None:
     deadline = time.monotonic() + timeout_s
+    follow = _LogFollower(log_path)
     reported = (-1.0, "")
     while True:
         try:
@@ -203,11 +205,38 @@ def _wait(proc, timeout_s, log_path, on_progress, stop) -> str | None:
             _kill(proc)
             return "timeout"
         if on_progress is not None:
-            summary = parse_log(_read(log_path))
-            now = (summary.sim_time, summary.phase)
+            now = follow.poll()
             if now != reported:
                 on_progress(*now)
                 reported = now
+
+
+class _LogFollower:
+    """Reads only what the log gained since the last poll (complete lines), so progress
+    costs the same at the end of a long run as at its start."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.offset = 0
+        self.columns: list[str] = []
+        self.sim_time = 0.0
+        self.phase = ""
+
+    def poll(self) -> tuple[float, str]:
+        try:
+            with open(self.path, "rb") as handle:
+                handle.seek(self.offset)
+                chunk = handle.read()
+        except FileNotFoundError:
+            return self.sim_time, self.phase
+        complete = chunk[: chunk.rfind(b"\n") + 1]
+        self.offset += len(complete)
+        summary = parse_log(complete.decode(errors="replace"), self.columns)
+        self.columns = summary.columns
+        if summary.column("simtime"):
+            self.sim_time = summary.sim_time
+        self.phase = summary.phase or self.phase
+        return self.sim_time, self.phase
 
 
 def _kill(proc: subprocess.Popen) -> None:

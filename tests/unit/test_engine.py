@@ -141,3 +141,18 @@ def test_mpi_ranks_prefix_mpirun(tmp_path, monkeypatch):
         "-echo",
         "none",
     ]
+
+
+def test_progress_follows_the_log_incrementally(tmp_path):
+    from orchestrator.engine import _LogFollower
+
+    log = tmp_path / "log.liggghts"
+    log.write_text(log_text(done=False) + "DEMCAL_PHASE fill\n")
+    follower = _LogFollower(log)
+    assert follower.poll() == (pytest.approx(6e-05), "fill")
+    with open(log, "a") as handle:
+        handle.write("     900      500   1e-3  1e-4  0.1  0.2  0.054\nDEMCAL_PHASE li")
+    assert follower.poll() == (pytest.approx(0.054), "fill")  # half a line is not read yet
+    with open(log, "a") as handle:
+        handle.write("ft\n")
+    assert follower.poll() == (pytest.approx(0.054), "lift")
