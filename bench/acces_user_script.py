@@ -19,12 +19,14 @@ import pandas as pd
 sys.path.insert(0, os.environ["BENCH_DIR"])
 import problems
 
+problem = problems.PROBLEMS[os.environ["BENCH_PROBLEM"]]
+low, high = problems.bounds(problem.space)
 parameters = pd.DataFrame(
     {
-        "value": (problems.LOW + problems.HIGH) / 2,
-        "min": problems.LOW,
-        "max": problems.HIGH,
-        "sigma": 0.4 * (problems.HIGH - problems.LOW),
+        "value": (low + high) / 2,
+        "min": low,
+        "max": high,
+        "sigma": 0.4 * (high - low),
     },
     index=list(problems.NAMES),
 )
@@ -33,7 +35,6 @@ access_id = 0  # ACCES sets the evaluation's index here
 
 import numpy as np  # noqa: E402
 
-problem = problems.PROBLEMS[os.environ["BENCH_PROBLEM"]]
 rng = np.random.default_rng([int(os.environ["BENCH_SEED"]), 2, access_id])
 values = problem.evaluate({n: float(parameters.at[n, "value"]) for n in problems.NAMES}, rng)
 if values is None:

@@ -59,6 +59,8 @@ COLORS = {
 }
 #: One factorial grid spacing in the unit box: an answer this close "matches" it.
 MATCH = 1.0 / 7.0
+#: Runs of each method but the factorial on the engine problem (~20 s of CPU each).
+ENGINE_BUDGET = 32
 
 
 # --- demcal's methods and the random baseline (this environment) -------------------------
@@ -67,17 +69,16 @@ def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, 
 
     targets = {m: Target(value=t, error=problem.errors[m]) for m, t in problem.targets.items()}
     if method == "factorial":
-        cal = Factorial(problems.SPACE, targets, levels=8)
+        cal = Factorial(problem.space, targets, levels=8)
     else:
-        cal = GSMC(problems.SPACE, targets, budget=budget, batch=batch, seed=seed)
+        cal = GSMC(problem.space, targets, budget=budget, batch=batch, seed=seed)
     rng = np.random.default_rng([seed, 0])
     points = []
     while not cal.done:
         asked = cal.ask()
         if not asked:
             break
-        for params in asked:
-            values = problem.evaluate(params, rng)
+        for params, values in zip(asked, problem.evaluate_many(asked, rng), strict=True):
             if values is None:
                 cal.tell(params, failed="unstable")
             else:
@@ -96,11 +97,12 @@ def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, 
 
 def random_case(problem: problems.Problem, seed: int, budget: int):
     rng = np.random.default_rng([seed, 3])
-    points = []
-    for unit in rng.random((budget, len(problems.NAMES))):
-        params = problems.from_unit(unit)
-        values = problem.evaluate(params, rng)
-        points.append({"params": params, "measures": values, "failed": failed(values)})
+    units = rng.random((budget, len(problems.NAMES)))
+    asked = [problems.from_unit(u, problem.space) for u in units]
+    points = [
+        {"params": params, "measures": values, "failed": failed(values)}
+        for params, values in zip(asked, problem.evaluate_many(asked, rng), strict=True)
+    ]
     ok = [p for p in points if p["measures"] is not None]
     best = min(ok, key=lambda p: problem.cumulative(p["measures"]))
     return {
@@ -192,23 +194,24 @@ def score(case: dict, problem: problems.Problem, factorial_answer: dict | None) 
         "curve": curve,
     }
     if answer:
-        clean = {m: problems.measure(m, answer) for m in problem.errors}
-        answer_in_band = not problem.fails(answer) and problem.inside(clean)
+        clean = case["answer_measures"] if "answer_measures" in case else problem.clean(answer)
+        answer_in_band = problem.inside(clean)
         row.update(
-            param_error=problems.unit_distance(answer, problems.TRUTH),
-            to_band_region=(
-                0.0 if answer_in_band else problems.distance_to_feasible(problem, answer)
-            ),
+            param_error=problems.unit_distance(answer, problems.TRUTH, problem.space),
+            to_band_region=0.0 if answer_in_band else problem.distance_to_feasible(answer),
             answer_in_band=answer_in_band,
-            answer_error=problem.cumulative(clean),
+            answer_error=problem.cumulative(clean) if clean is not None else None,
             vs_factorial=(
-                problems.unit_distance(answer, factorial_answer) if factorial_answer else None
+                problems.unit_distance(answer, factorial_answer, problem.space)
+                if factorial_answer
+                else None
             ),
         )
     return row
 
 
 def run_all(args) -> dict:
+    ensure_targets(args.problems)
     peers_started, peer_note = [], peers_unavailable(args)
     if not args.no_peers and peer_note is None:
         peers_started = launch_peers(args)
@@ -242,6 +245,7 @@ def run_all(args) -> dict:
         cases += peer_cases
     elif not args.no_peers:
         versions = dict.fromkeys(("grainlearning", "acces"), f"not run: {peer_note}")
+    check_answers(cases)
     return {
         "budget": args.budget,
         "batch": args.batch,
@@ -251,6 +255,25 @@ def run_all(args) -> dict:
         "versions": versions,
         "cases": cases,
     }
+
+
+def check_answers(cases: list[dict]) -> None:
+    """Run every answer of an engine problem once: whether it is in band is known only so."""
+    for name in dict.fromkeys(c["problem"] for c in cases):
+        problem = problems.PROBLEMS[name]
+        if not isinstance(problem, problems.EngineProblem):
+            continue
+        mine = [c for c in cases if c["problem"] == name and c.get("answer")]
+        print(f"  {name}: running the {len(mine)} answers", file=sys.stderr, flush=True)
+        values = problem.evaluate_many([c["answer"] for c in mine])
+        for case, measured in zip(mine, values, strict=True):
+            case["answer_measures"] = measured
+
+
+def ensure_targets(names) -> None:
+    if "engine" in names and not (problems.ENGINE_DIR / problems.TARGETS_FILE).is_file():
+        print("  engine: making the hidden target (3 seeds at the truth)", file=sys.stderr)
+        problems.forward("targets")
 
 
 # --- the table ---------------------------------------------------------------------------
@@ -420,7 +443,10 @@ def fmt(values: dict) -> str:
     return " ".join(f"{SHORT.get(k, k)}={one(v)}" for k, v in values.items())
 
 
-def spreads(data: dict, names=("noisy", "ill_posed")) -> list[str]:
+SPREAD_PROBLEMS = ("noisy", "ill_posed", "engine")
+
+
+def spreads(data: dict, names=SPREAD_PROBLEMS) -> list[str]:
     """What each method answered on the problems where a single point says least, and
     how it reported its uncertainty there."""
     lines = [f"truth: {fmt(problems.TRUTH)} (on ill_posed one point of a valley)"]
@@ -449,7 +475,7 @@ def chart(data: dict, path: Path) -> None:
     nrows = -(-(len(names) + 1) // ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(15, 4.4 * nrows), squeeze=False)
     floor = 1e-3
-    budget = data["budget"]
+    budget = max(len(c.get("points", [])) for c in data["cases"])
     for ax, name in zip(axes.flat, names, strict=False):
         problem = problems.PROBLEMS[name]
         for method in METHODS:
@@ -469,7 +495,7 @@ def chart(data: dict, path: Path) -> None:
                 curve[: len(values)] = values
                 curves.append(curve)
                 spent = max(spent, len(values))
-                if "answer_error" in s:
+                if s.get("answer_error") is not None:
                     ax.plot(
                         s["runs"],
                         max(s["answer_error"], floor),
@@ -542,10 +568,11 @@ def chart(data: dict, path: Path) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--problems", nargs="+", default=list(problems.PROBLEMS))
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    parser.add_argument("--acces-seeds", type=int, default=1, help="how many of --seeds")
-    parser.add_argument("--budget", type=int, default=64, help="the factorial's 8 x 8 runs")
+    parser.add_argument("--problems", nargs="+", default=list(problems.ANALYTIC))
+    parser.add_argument("--engine", action="store_true", help="the LIGGGHTS problem only")
+    parser.add_argument("--seeds", nargs="+", type=int, help="default 0 1 2 (--engine: 0)")
+    parser.add_argument("--acces-seeds", type=int, help="how many of --seeds (default 1, all)")
+    parser.add_argument("--budget", type=int, help="runs (default 64, the factorial's; 32)")
     parser.add_argument("--batch", type=int, default=2, help="GSMC proposals per round")
     parser.add_argument("--jobs", type=int, default=2, help="ACCES runner processes")
     parser.add_argument("--peers-python", type=Path, default=PEERS_PYTHON)
@@ -553,11 +580,16 @@ def main(argv=None) -> int:
     parser.add_argument("--chart-only", action="store_true")
     parser.add_argument("--out", type=Path, default=HERE / "out")
     args = parser.parse_args(argv)
+    if args.engine:
+        args.problems = ["engine"]
+    args.seeds = args.seeds or ([0] if args.engine else [0, 1, 2])
+    args.acces_seeds = args.acces_seeds or (len(args.seeds) if args.engine else 1)
+    args.budget = args.budget or (ENGINE_BUDGET if args.engine else 64)
     unknown = [p for p in args.problems if p not in problems.PROBLEMS]
     if unknown:
         parser.error(f"unknown problem(s) {unknown}; known: {', '.join(problems.PROBLEMS)}")
     args.out.mkdir(parents=True, exist_ok=True)
-    stem = args.out / "calibration_efficiency"
+    stem = args.out / ("calibration_efficiency" + ("_engine" if args.engine else ""))
     if args.chart_only:
         data = json.loads(stem.with_suffix(".json").read_text())
     else:
@@ -570,7 +602,7 @@ def main(argv=None) -> int:
     print()
     print("\n".join(goals(rows)))
     print()
-    print("\n".join(spreads(data)), flush=True)
+    print("\n".join(spreads(data, [n for n in SPREAD_PROBLEMS if n in args.problems])), flush=True)
     write_csv(rows, stem.with_suffix(".csv"))
     chart(data, stem.with_suffix(".png"))
     print(f"wrote {stem}.csv, .json and .png", file=sys.stderr)

@@ -55,6 +55,7 @@ def grainlearning(problem: problems.Problem, seed: int, budget: int) -> dict:
 
     names = list(problem.errors)
     targets = problem.targets
+    low, high = problems.bounds(problem.space)
     d = len(problems.NAMES)
     num_samples = int(6 * d * math.log(d))
     rng = np.random.default_rng([seed, 1])
@@ -62,9 +63,8 @@ def grainlearning(problem: problems.Problem, seed: int, budget: int) -> dict:
 
     def run_sim(calib):
         data = []
-        for row in calib.system.param_data:
-            params = named(row)
-            values = problem.evaluate(params, rng)
+        batch = [named(row) for row in calib.system.param_data]
+        for params, values in zip(batch, problem.evaluate_many(batch, rng), strict=True):
             if values is None:
                 points.append(point(params, None, "unstable"))
                 values = {m: targets[m] + 1e3 * problem.errors[m] for m in names}
@@ -78,8 +78,8 @@ def grainlearning(problem: problems.Problem, seed: int, budget: int) -> dict:
             "num_iter": budget // num_samples,
             "callback": run_sim,
             "system": {
-                "param_min": problems.LOW.tolist(),
-                "param_max": problems.HIGH.tolist(),
+                "param_min": low.tolist(),
+                "param_max": high.tolist(),
                 "param_names": list(problems.NAMES),
                 "num_samples": num_samples,
                 "obs_names": names,

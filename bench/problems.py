@@ -13,16 +13,20 @@ search at the centre, and a truth there would be found by its first mean.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+import json
+import os
+import subprocess
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 NAMES = ("sliding_friction", "rolling_friction")
 SPACE = {"sliding_friction": (0.1, 0.9), "rolling_friction": (0.0, 0.5)}
-LOW = np.array([SPACE[n][0] for n in NAMES])
-HIGH = np.array([SPACE[n][1] for n in NAMES])
 TRUTH = {"sliding_friction": 0.62, "rolling_friction": 0.17}
+#: The box of the engine problem: that of workflows/gsmc_example.yaml, TRUTH inside.
+ENGINE_SPACE = {"sliding_friction": (0.3, 0.8), "rolling_friction": (0.05, 0.4)}
 
 #: measure -> (base, a, b, c); see the module docstring.
 COEFFICIENTS = {
@@ -48,10 +52,20 @@ class Problem:
     noise: float = 0.0  # standard deviation of the scatter, as a share of each band
     fail_above: float | None = None  # runs fail where sliding_friction exceeds this
     unique: bool = True  # False: the bands overlap along a valley, no unique truth
+    space: Mapping[str, tuple[float, float]] = field(default_factory=lambda: dict(SPACE))
 
     @property
     def targets(self) -> dict[str, float]:
         return {m: measure(m, TRUTH) for m in self.errors}
+
+    def clean(self, params: Mapping[str, float]) -> dict[str, float] | None:
+        """The measures at ``params`` without scatter (None where a run fails)."""
+        if self.fails(params):
+            return None
+        return {m: measure(m, params) for m in self.errors}
+
+    def distance_to_feasible(self, params: Mapping[str, float]) -> float | None:
+        return distance_to_feasible(self, params)
 
     def fails(self, params: Mapping[str, float]) -> bool:
         return self.fail_above is not None and params["sliding_friction"] > self.fail_above
@@ -67,6 +81,12 @@ class Problem:
                 values[m] += self.noise * e * float(rng.standard_normal())
         return values
 
+    def evaluate_many(
+        self, points: Sequence[Mapping[str, float]], rng: np.random.Generator | None = None
+    ) -> list[dict[str, float] | None]:
+        """``evaluate`` of each point, in order (an engine problem runs them together)."""
+        return [self.evaluate(params, rng) for params in points]
+
     def normalised(self, values: Mapping[str, float]) -> dict[str, float]:
         return {m: (values[m] - t) / self.errors[m] for m, t in self.targets.items()}
 
@@ -76,6 +96,57 @@ class Problem:
 
     def inside(self, values: Mapping[str, float] | None) -> bool:
         return values is not None and all(abs(z) <= 1.0 for z in self.normalised(values).values())
+
+
+REPO = Path(__file__).resolve().parent.parent
+#: Where the engine problem's runs, ledger and targets live (git-ignored).
+ENGINE_DIR = Path(os.environ.get("BENCH_ENGINE_DIR", REPO / "bench" / "out" / "engine"))
+TARGETS_FILE = "targets.json"
+
+
+@dataclass(frozen=True)
+class EngineProblem(Problem):
+    """The real forward model: LIGGGHTS smoke decks of workflows/gsmc_example.yaml run
+    by demcal through bench/engine_forward.py in demcal's environment (so that the
+    peers' environment can call it too). The targets are what the decks gave at TRUTH
+    with other engine seeds (``engine_forward.py targets``); a failed or arched run is
+    None, as a failed run of the analytic problems."""
+
+    @property
+    def targets(self) -> dict[str, float]:
+        data = json.loads((ENGINE_DIR / TARGETS_FILE).read_text())
+        return {m: data["mean"][m] for m in self.errors}
+
+    def evaluate(self, params: Mapping[str, float], rng: np.random.Generator | None = None):
+        return self.evaluate_many([params], rng)[0]
+
+    def evaluate_many(self, points, rng=None):
+        out = forward("evaluate", json.dumps([dict(p) for p in points]))
+        return [None if v is None else {m: v[m] for m in self.errors} for v in out]
+
+    def clean(self, params: Mapping[str, float]) -> dict[str, float] | None:
+        return self.evaluate(params)
+
+    def fails(self, params: Mapping[str, float]) -> bool:
+        return False  # known only by running it
+
+    def distance_to_feasible(self, params: Mapping[str, float]) -> float | None:
+        return None  # would need the feasible region, which only runs map
+
+
+def forward(command: str, stdin: str = "", *extra: str):
+    """Run bench/engine_forward.py with demcal's interpreter and return its JSON."""
+    python = os.environ.get("DEMCAL_PYTHON", str(REPO / ".venv" / "bin" / "python"))
+    done = subprocess.run(
+        [python, str(REPO / "bench" / "engine_forward.py"), command, *extra],
+        input=stdin,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"engine_forward.py {command} failed: {done.stderr.strip()[-800:]}")
+    return json.loads(done.stdout)
 
 
 CROSSING = {"aor_deg": 0.7, "mass_kg": 0.15}
@@ -107,22 +178,41 @@ PROBLEMS = {
             "aor + mass, runs fail where sliding friction > 0.7",
             fail_above=0.7,
         ),
+        EngineProblem(
+            "engine",
+            {
+                "aor_deg": 1.5,
+                "aor_lower_deg": 2.0,
+                "shear_angle_upper_deg": 2.5,
+                "mass_flow_rate_kg_s": 0.02,
+            },
+            "LIGGGHTS: lifting cylinder + draw-down, four measures",
+            space=dict(ENGINE_SPACE),
+        ),
     )
 }
+#: The problems a plain run of the benchmark uses (the engine one only with --engine).
+ANALYTIC = tuple(name for name, p in PROBLEMS.items() if not isinstance(p, EngineProblem))
 
 
-def to_unit(params: Mapping[str, float]) -> np.ndarray:
-    return (np.array([params[n] for n in NAMES]) - LOW) / (HIGH - LOW)
+def bounds(space: Mapping[str, tuple[float, float]] = SPACE) -> tuple[np.ndarray, np.ndarray]:
+    return np.array([space[n][0] for n in NAMES]), np.array([space[n][1] for n in NAMES])
 
 
-def from_unit(unit) -> dict[str, float]:
-    values = LOW + np.asarray(unit, dtype=float) * (HIGH - LOW)
+def to_unit(params: Mapping[str, float], space=SPACE) -> np.ndarray:
+    low, high = bounds(space)
+    return (np.array([params[n] for n in NAMES]) - low) / (high - low)
+
+
+def from_unit(unit, space=SPACE) -> dict[str, float]:
+    low, high = bounds(space)
+    values = low + np.asarray(unit, dtype=float) * (high - low)
     return dict(zip(NAMES, map(float, values), strict=True))
 
 
-def unit_distance(a: Mapping[str, float], b: Mapping[str, float]) -> float:
+def unit_distance(a: Mapping[str, float], b: Mapping[str, float], space=SPACE) -> float:
     """Euclidean distance in the unit box (each parameter's range scaled to 1)."""
-    return float(np.linalg.norm(to_unit(a) - to_unit(b)))
+    return float(np.linalg.norm(to_unit(a, space) - to_unit(b, space)))
 
 
 def distance_to_feasible(problem: Problem, params: Mapping[str, float], n: int = 201) -> float:
@@ -130,7 +220,8 @@ def distance_to_feasible(problem: Problem, params: Mapping[str, float], n: int =
     measure is inside its band (0 inside; the honest error when the truth is not unique)."""
     u = np.linspace(0.0, 1.0, n)
     grid = np.column_stack([g.ravel() for g in np.meshgrid(u, u, indexing="ij")])
-    values = LOW + grid * (HIGH - LOW)
+    low, high = bounds(problem.space)
+    values = low + grid * (high - low)
     ok = np.ones(len(grid), dtype=bool)
     for m, t in problem.targets.items():
         base, a, b, c = COEFFICIENTS[m]
@@ -140,4 +231,4 @@ def distance_to_feasible(problem: Problem, params: Mapping[str, float], n: int =
         ok &= values[:, 0] <= problem.fail_above
     if not ok.any():
         return float("inf")
-    return float(np.min(np.linalg.norm(grid[ok] - to_unit(params), axis=1)))
+    return float(np.min(np.linalg.norm(grid[ok] - to_unit(params, problem.space), axis=1)))
