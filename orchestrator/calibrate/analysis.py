@@ -1,8 +1,11 @@
 """Bands, their overlap and an honest verdict, from response surfaces (chapter §1.7).
 
 A point of the parameter box is inside measure i's band when
-``|y_i(p) - t_i| <= e_i + widen * s_i`` (target ``t_i`` with error ``e_i``, repeat
-spread ``s_i``). The feasible region is the intersection of all bands; the answer is
+``|y_i(p) - t_i| <= e_i + widen * s_i + u_i(p)`` (target ``t_i`` with error ``e_i``,
+repeat spread ``s_i``, and ``u_i`` the posterior standard deviation of the surface's mean
+there, its own noise taken out): where the runs scatter more than the band and are too
+few to average it out, the surface is not known well enough to exclude a point, and the
+region grows, so a noisy calibration cannot claim ``unique``. The feasible region is the intersection of all bands; the answer is
 the point of least cumulative error ``sum_i w_i ((y_i - t_i) / e_i)^2`` inside it, taken
 in expectation over the surfaces' posterior (so an unexplored corner is not the answer).
 
@@ -87,6 +90,12 @@ class Bands:
         return mask
 
 
+def mean_uncertainty(std, noise_std: float) -> np.ndarray:
+    """The posterior standard deviation of a surface's mean, from its predictive one
+    (which includes the scatter of a single new run, ``noise_std``)."""
+    return np.sqrt(np.maximum(np.square(std) - noise_std**2, 0.0))
+
+
 def evaluate_bands(
     points: np.ndarray,
     predictors: Mapping[str, Predictor],
@@ -96,7 +105,10 @@ def evaluate_bands(
     spread: Mapping[str, float] | None = None,
     widen: float = 0.0,
     blocked: Callable[[np.ndarray], np.ndarray] | None = None,
+    noise: Mapping[str, float] | None = None,
 ) -> Bands:
+    """``noise``: each surface's fitted run-to-run scatter; given, the bands also widen
+    by the posterior uncertainty of the surface's mean (module docstring)."""
     weights = weights or {}
     spread = spread or {}
     values, inside = {}, {}
@@ -106,6 +118,8 @@ def evaluate_bands(
         mean, std = predictors[name](points)
         values[name] = mean
         band = target.error + widen * spread.get(name, 0.0)
+        if noise is not None:
+            band = band + mean_uncertainty(std, noise.get(name, 0.0))
         inside[name] = np.abs(mean - target.value) <= band
         weight = weights.get(name, 1.0)
         cumulative += weight * ((mean - target.value) / target.error) ** 2
@@ -132,7 +146,14 @@ def analyse(
         raise ValueError("an analysis needs at least one target")
     points = space.mesh(resolution)
     bands = evaluate_bands(
-        points, predictors, targets, weights=weights, spread=spread, widen=widen, blocked=blocked
+        points,
+        predictors,
+        targets,
+        weights=weights,
+        spread=spread,
+        widen=widen,
+        blocked=blocked,
+        noise=noise,
     )
     feasible = bands.feasible
     open_points = ~bands.blocked

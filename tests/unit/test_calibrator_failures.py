@@ -5,7 +5,8 @@ so honestly, or the test pins down the failure that bench/README.md reports.
 - conflicting targets: no_overlap, naming what cannot be met;
 - a discontinuous response (a flow test that arches at high friction): honest only when
   the run reports ``flowed``; a jump in the value alone is smoothed over;
-- noise larger than the band: the fitted noise says so, the verdict does not.
+- noise larger than the band: the region grows with the surfaces' uncertainty, the
+  verdict is ambiguous.
 """
 
 import numpy as np
@@ -110,22 +111,33 @@ def test_numpy_booleans_for_flowed_are_left_out_of_the_fits():
     assert len(rates) == len(flowing) == 8 and rates.min() > 0.0
 
 
-def test_noise_larger_than_the_band_shows_in_the_fitted_noise_but_not_in_the_verdict():
-    """Known limitation: with run-to-run scatter 10x the measurement errors, a 4x4
-    factorial still says ``unique`` and its feasible extent can miss the truth, while the
-    surfaces' fitted noise (the signal a verdict could use) is far above the errors."""
+def test_noise_larger_than_the_band_makes_the_verdict_ambiguous():
+    """Run-to-run scatter 10x the measurement errors on a 4x4 factorial: the surfaces' mean
+    is too uncertain to exclude points, so the region grows with that uncertainty and the
+    verdict is never ``unique``; the region mostly holds the truth."""
     targets = {"aor_deg": band(angle, 0.5), "mass_kg": band(mass, 0.1)}
-    misses = 0
+    covered = 0
     for seed in range(3):
         cal = Factorial(SPACE, targets, levels=4)
         result = drive(cal, measures=noisy(seed, 5.0, 1.0))
         noise = {name: s.noise_std for name, s in cal.surfaces().items()}
         assert noise["aor_deg"] > 3 * targets["aor_deg"].error
         assert noise["mass_kg"] > 3 * targets["mass_kg"].error
-        if result.verdict == "unique":
-            extents = result.analysis.extents
-            misses += any(not lo <= TRUTH[n] <= hi for n, (lo, hi) in extents.items())
-    assert misses >= 1
+        assert result.verdict == "ambiguous"
+        extents = result.analysis.extents
+        covered += all(lo <= TRUTH[n] <= hi for n, (lo, hi) in extents.items())
+    assert covered >= 2
+
+
+def test_noise_free_runs_are_not_widened_by_the_surfaces_uncertainty():
+    targets = {"aor_deg": band(angle, 0.5), "mass_kg": band(mass, 0.1)}
+    result = drive(
+        Factorial(SPACE, targets, levels=6), measures={"aor_deg": angle, "mass_kg": mass}
+    )
+    assert result.verdict == "unique"
+    for name, (low, high) in result.analysis.extents.items():
+        assert low <= TRUTH[name] <= high
+        assert high - low < 0.2 * (SPACE[name][1] - SPACE[name][0])
 
 
 def test_noise_three_times_the_band_is_averaged_out_by_a_full_grid():
