@@ -24,7 +24,15 @@ timestep_fraction  0.1, 0.2, 0.3 of the Rayleigh time                          0
 settle_velocity    0.002, 0.005, 0.02 m/s (RMS translational)                  0.002
 speed              0.5, 1, 2 x every geometry field named ``*_speed``          0.5 x
                    (lift, piston, shear speeds), scaled together
+coarse_graining    ``fidelity.particle_scale`` coarse graining by 1, 1.3, 1.6  1
+                   (radii x factor, rig kept: 1, 0.46, 0.24 x the particles)
 =================  ==========================================================  =========
+
+The per-knob recommendations together are then *run* as one more rung, ``combined``,
+beside the workflow as given: its measured cost ratio, and its deviation from the most
+faithful rungs (its measured offset from the workflow as given plus the as-given rung's
+deviation in each knob), judged like a rung's. The knobs' interactions are thus measured,
+not assumed away.
 
 Judged measures and their tolerances (the largest acceptable deviation from the most
 faithful rung, in the measure's unit): ``fidelity_ladder.tolerance`` first (``null``:
@@ -86,7 +94,10 @@ DEFAULT_LADDERS: dict[str, tuple[tuple[float, ...], str]] = {
     "timestep_fraction": ((0.1, 0.2, 0.3), "min"),
     "settle_velocity": ((0.002, 0.005, 0.02), "min"),
     "speed": ((0.5, 1.0, 2.0), "min"),
+    "coarse_graining": ((1.0, 1.3, 1.6), "min"),
 }
+#: The rung that runs every knob's recommendation together.
+COMBINED = "combined"
 
 
 @dataclass(frozen=True)
@@ -189,6 +200,25 @@ class LadderReport:
                 f"  combination: ~{ratio} than the workflow as given "
                 "(estimated from the rungs, knobs taken as independent)"
             )
+        measured = c.get("measured")
+        if measured:
+            lines.append(
+                f"  combination run ({measured['complete']}/{measured['seeds']} complete): "
+                f"{measured['speedup']:.2g}x less {measured['ranked_by'].replace('_', ' ')} "
+                f"than the workflow as given; "
+                + (
+                    "every judged measure within tolerance"
+                    if measured["acceptable"]
+                    else "NOT within tolerance: apply knob by knob instead"
+                )
+            )
+            for m, v in measured["measures"].items():
+                tol = "n/a" if v["tolerance"] is None else f"{v['tolerance']:.3g}"
+                lines.append(
+                    f"    {m}: {v['mean']:.4g}, {v['deviation']:+.3g} +- {v['deviation_se']:.2g} "
+                    f"from the most faithful rungs (tolerance {tol})"
+                )
+            lines.extend(f"    note: {note}" for note in measured["notes"])
         lines.extend(f"  note: {note}" for note in c.get("notes", []))
         if self.files:
             lines.append(f"  report: {self.report_dir}")
@@ -289,6 +319,10 @@ def _knob_points(knob: str, values, geometry) -> tuple[str, list[tuple[float, di
         return knob, [(v, {"material.youngs_modulus": v}) for v in values]
     if knob in ("timestep_fraction", "settle_velocity"):
         return knob, [(v, {f"experiment.fidelity.{knob}": v}) for v in values]
+    if knob == "coarse_graining":
+        return knob, [
+            (f, {"experiment.fidelity.particle_scale": coarse_graining(f)}) for f in values
+        ]
     speeds = [n for n in fields if n.endswith("_speed") and getattr(geometry, n) is not None]
     if not speeds:
         return None
@@ -300,6 +334,12 @@ def _knob_points(knob: str, values, geometry) -> tuple[str, list[tuple[float, di
         for f in values
     ]
     return (speeds[0] if len(speeds) == 1 else "speed"), points
+
+
+def coarse_graining(factor: float) -> dict[str, Any] | None:
+    """The ``fidelity.particle_scale`` of a coarse-graining rung (None: the particles as
+    the material gives them)."""
+    return None if factor == 1.0 else {"method": "coarse_graining", "factor": factor}
 
 
 def _single_value(overrides: dict[str, Any]) -> float | None:
@@ -425,6 +465,32 @@ def run_ladder(
         as_given=given,
         experiment_index=[e.label for e in base.experiments].index(label),
     )
+    if report.combined.get("overrides") and not stop.is_set():
+        combined = Rung(COMBINED, COMBINED, report.combined["overrides"])
+        found = {}
+        for name, rung in ((COMBINED, combined), ("as given", None)):
+            log.info("fidelity %s: rung %s", label, name)
+            sweep = run_sweep(
+                rung_workflow(base, rung, label),
+                out=out_dir,
+                points=[{}],
+                repeats=seeds,
+                workers=workers,
+                stop=stop,
+                on_progress=on_progress,
+                handle_signals=handle_signals,
+            )
+            found[name] = sweep.rows
+            stopped |= sweep.stopped
+        _add_particle_steps(found, out_dir)
+        rows[COMBINED] = found[COMBINED]
+        units = measure_units(config_experiment.kind)
+        report.combined["measured"] = measure_combination(
+            _values(found[COMBINED], units),
+            _values(found["as given"], units),
+            report,
+            ladder=config,
+        )
     report.workflow, report.experiment, report.kind = base.name, label, config_experiment.kind
     report.out_dir, report.stopped = out_dir, stopped
     report.runs = {name: [row["run_dir"] for row in found] for name, found in rows.items()}
@@ -812,6 +878,68 @@ def _combine(rungs, knobs, records, judged, experiment_index: int) -> dict[str, 
         "estimated_deviation": deviation,
         "notes": notes,
     }
+
+
+def measure_combination(
+    combined: dict[str, Any],
+    as_given: dict[str, Any],
+    report: LadderReport,
+    *,
+    ladder: FidelityLadderConfig,
+) -> dict[str, Any]:
+    """What the ``combined`` rung measured against the workflow as given (both from
+    ``_values``): cost ratio, and per judged measure the deviation from the most faithful
+    rungs, i.e. the combination's offset from the workflow as given plus, for every knob,
+    the as-given rung's deviation from that knob's most faithful rung (pure)."""
+    seeds = report.seeds
+    table = report.table
+    given_rows = table[table["as_given"]] if "as_given" in table else table.iloc[0:0]
+    out: dict[str, Any] = {"complete": combined["complete"], "seeds": seeds, "measures": {}}
+    cost_key = (
+        "particle_steps"
+        if combined["particle_steps"] and as_given["particle_steps"]
+        else ("wall_time_s")
+    )
+    cost = {
+        k: float(np.mean(v[cost_key])) if v[cost_key] else math.nan
+        for k, v in (("combined", combined), ("as_given", as_given))
+    }
+    out["speedup"] = cost["as_given"] / cost["combined"] if cost["combined"] else math.nan
+    out["ranked_by"] = cost_key
+    walls = [
+        np.mean(v["wall_time_s"]) if v["wall_time_s"] else math.nan for v in (combined, as_given)
+    ]
+    out["wall_time_s"], out["as_given_wall_time_s"] = map(float, walls)
+    acceptable = combined["complete"] == seeds and seeds > 0
+    notes = []
+    for m, judge in report.judged.items():
+        offset = _compare(combined["measures"].get(m, []), as_given["measures"].get(m, []))
+        deviation, variance = offset["deviation"], offset["se"] ** 2
+        for knob in report.knobs:
+            mine = given_rows[given_rows["knob"] == knob]
+            if mine.empty:
+                notes.append(
+                    f"{knob}: no rung is the workflow as given; its deviation is not counted"
+                )
+                continue
+            deviation += float(mine[f"{m}_deviation"].iloc[0])
+            variance += float(mine[f"{m}_deviation_se"].iloc[0]) ** 2
+        stats = {"deviation": deviation, "se": math.sqrt(variance)}
+        tolerance = _tolerance(judge, offset["reference_mean"])
+        within = _within(stats, tolerance, ladder.confidence)
+        out["measures"][m] = {
+            "mean": offset["mean"],
+            "std": offset["std"],
+            "offset_from_as_given": offset["deviation"],
+            "deviation": deviation,
+            "deviation_se": stats["se"],
+            "tolerance": tolerance,
+            "within": within,
+        }
+        acceptable &= within is not False
+    out["acceptable"] = bool(acceptable)
+    out["notes"] = sorted(set(notes))
+    return out
 
 
 # --- writing -------------------------------------------------------------------------------

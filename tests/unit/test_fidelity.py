@@ -113,8 +113,10 @@ def test_default_ladders_scale_the_workflows_own_values():
         "timestep_fraction",
         "settle_velocity",
         "speed",
+        "coarse_graining",
     ]
     assert [r.value for r in by_knob["particles"]] == [200, 400, 800]
+    assert [r.value for r in by_knob["coarse_graining"]] == [1.0, 1.3, 1.6]
     assert [r.value for r in by_knob["youngs_modulus"]] == [5e6, 2e7, 1e8]
     assert [r.value for r in by_knob["speed"]] == pytest.approx([0.0125, 0.025, 0.05])
     faithful = {k: next(r.value for r in v if r.reference) for k, v in by_knob.items()}
@@ -124,7 +126,20 @@ def test_default_ladders_scale_the_workflows_own_values():
         "timestep_fraction": 0.1,
         "settle_velocity": 0.002,
         "speed": 0.0125,
+        "coarse_graining": 1.0,
     }
+
+
+def test_coarse_graining_rungs_keep_the_rig_and_its_first_rung_is_the_workflow_as_given():
+    from orchestrator.runspec import build_specs
+
+    base = load_workflow(data())
+    rungs = [r for r in default_rungs(base, "lifting_cylinder") if r.knob == "coarse_graining"]
+    specs = {r.value: build_specs(rung_workflow(base, r, "lifting_cylinder"), {})[0] for r in rungs}
+    (as_given,) = build_specs(rung_workflow(base, None, "lifting_cylinder"), {})
+    assert specs[1.0].run_id == as_given.run_id
+    scale = specs[1.6].fidelity.particle_scale
+    assert (scale.method, scale.factor) == ("coarse_graining", 1.6)
 
 
 def test_knobs_that_do_not_apply_are_left_out_or_refused_when_asked_for():
@@ -413,3 +428,62 @@ def test_with_confidence_a_rung_must_be_within_tolerance_by_its_standard_errors(
     rows["coarse"] = rung_rows(1.0, 100, 30.95)
     assert recommended(0.0) == "coarse"
     assert recommended(2.0) == "fine"
+
+
+class InteractingTask(CostTask):
+    """Angle 32 - 200 / N; the 0.3 time step lowers it by 0.1, but by 0.6 below 400
+    particles: each knob alone is within 1 degree, the two together are not."""
+
+    def __call__(self, spec, run_dir, keep_dumps, stop):
+        outcome = super().__call__(spec, run_dir, keep_dumps, stop)
+        angle = 32.0 - 200.0 / spec.geometry.particles + 0.1 * (spec.seed - 2)
+        if spec.fidelity.timestep_fraction > 0.25:
+            angle -= 0.6 if spec.geometry.particles < 400 else 0.1
+        outcome.result.measures["aor_deg"] = angle
+        return outcome
+
+
+INTERACTING_RUNGS = {
+    "rungs": [
+        *(
+            {
+                "name": f"p{n}",
+                "knob": "particles",
+                "overrides": {"experiment.geometry.particles": n},
+            }
+            for n in (200, 400, 800)
+        ),
+        *(
+            {
+                "name": f"dt{f}",
+                "knob": "timestep",
+                "overrides": {"experiment.fidelity.timestep_fraction": f},
+            }
+            for f in (0.1, 0.2, 0.3)
+        ),
+    ]
+}
+
+
+def test_the_combined_recommendation_is_run_and_judged_so_an_interaction_shows(
+    monkeypatch, tmp_path
+):
+    fake = InteractingTask()
+    monkeypatch.setattr(sweep_module, "run_task", fake)
+    report = run_ladder(data(**INTERACTING_RUNGS), out=tmp_path / "out", seeds=3, write=False)
+    assert report.knobs["particles"]["recommended"] == "p200"
+    assert report.knobs["timestep"]["recommended"] == "dt0.3"
+    assert report.combined["estimated_deviation"]["aor_deg"] == pytest.approx(-0.85)
+    measured = report.combined["measured"]
+    # 200 particles at 0.3: 31 - 0.6 = 30.4 against the as-given 31.5 (400 at 0.2), and
+    # the as-given rung's own deviations: -0.25 (particles vs 800) and 0 (time step)
+    aor = measured["measures"]["aor_deg"]
+    assert aor["offset_from_as_given"] == pytest.approx(-1.1)
+    assert aor["deviation"] == pytest.approx(-1.35)
+    assert aor["within"] is False and measured["acceptable"] is False
+    # cost ~ N / dt: 400 / 0.2 against 200 / 0.3
+    assert measured["speedup"] == pytest.approx(3.0)
+    assert measured["complete"] == 3
+    assert "NOT within tolerance" in report.describe()
+    # 6 rungs + the combination, 3 seeds each; the as-given rung is p400 = dt0.2, cached
+    assert len(fake.calls) == 3 * (6 - 1 + 1)
