@@ -434,13 +434,12 @@ def run_ladder(
     stop = stop or threading.Event()
     rows: dict[str, list[dict]] = {}
     stopped = False
-    for rung in rungs:
-        if stop.is_set():
-            stopped = True
-            break
-        log.info("fidelity %s: rung %s", label, rung.name)
+
+    def run_rung(name: str, workflow: Workflow) -> list[dict]:
+        nonlocal stopped
+        log.info("fidelity %s: rung %s", label, name)
         sweep = run_sweep(
-            workflows[rung.name],
+            workflow,
             out=out_dir,
             points=[{}],
             repeats=seeds,
@@ -449,8 +448,14 @@ def run_ladder(
             on_progress=on_progress,
             handle_signals=handle_signals,
         )
-        rows[rung.name] = sweep.rows
         stopped |= sweep.stopped
+        return sweep.rows
+
+    for rung in rungs:
+        if stop.is_set():
+            stopped = True
+            break
+        rows[rung.name] = run_rung(rung.name, workflows[rung.name])
     _add_particle_steps(rows, out_dir)
     given = {r.name for r in rungs if {row["id"] for row in rows.get(r.name, [])} == as_given}
     config_experiment = base.experiment(label)
@@ -467,21 +472,10 @@ def run_ladder(
     )
     if report.combined.get("overrides") and not stop.is_set():
         combined = Rung(COMBINED, COMBINED, report.combined["overrides"])
-        found = {}
-        for name, rung in ((COMBINED, combined), ("as given", None)):
-            log.info("fidelity %s: rung %s", label, name)
-            sweep = run_sweep(
-                rung_workflow(base, rung, label),
-                out=out_dir,
-                points=[{}],
-                repeats=seeds,
-                workers=workers,
-                stop=stop,
-                on_progress=on_progress,
-                handle_signals=handle_signals,
-            )
-            found[name] = sweep.rows
-            stopped |= sweep.stopped
+        found = {
+            name: run_rung(name, rung_workflow(base, rung, label))
+            for name, rung in ((COMBINED, combined), ("as given", None))
+        }
         _add_particle_steps(found, out_dir)
         rows[COMBINED] = found[COMBINED]
         units = measure_units(config_experiment.kind)
