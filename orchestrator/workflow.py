@@ -263,6 +263,10 @@ class ParticleScale(Strict):
         return self
 
 
+#: Fidelity fields added after the first run ids were issued (omitted at their defaults).
+FIDELITY_LATER_FIELDS = ("particle_scale", "periodic_depth")
+
+
 class Fidelity(Strict):
     """How much of the scene is modelled; each knob trades accuracy for time."""
 
@@ -273,10 +277,17 @@ class Fidelity(Strict):
     settle_max_time_s: float = Field(5.0, gt=0)
     thermo_interval_s: float = Field(0.05, gt=0)
     particle_scale: ParticleScale | None = None
+    periodic_depth: bool = Field(
+        False,
+        description="plane tests (draw_down, shear_box): true models the depth (y) as a "
+        "periodic slice of an endless rig, geometry.depth deep (boundary f p f, no front "
+        "and back walls), so the angles carry no wall friction; false (default) models a "
+        "slab between frictional front and back walls. Other experiments refuse true",
+    )
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        return _omit_at_default(self, handler(self), ("particle_scale",))
+        return _omit_at_default(self, handler(self), FIDELITY_LATER_FIELDS)
 
 
 class Range(Strict):
@@ -679,6 +690,33 @@ class Workflow(Strict):
                 f"process only, got mpi_ranks={self.engine.mpi_ranks} with material.shape="
                 f"{self.material.shape!r}; use mpi_ranks: 1 (parallelise across runs)",
                 field="engine.mpi_ranks",
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _fidelity_fits_experiments(self) -> Workflow:
+        """An experiment whose deck cannot model a periodic depth refuses it."""
+        from orchestrator.experiments import REGISTRY
+
+        plane_tests = [kind for kind, e in REGISTRY.items() if e.takes_periodic_depth]
+        for k, config in enumerate(self.experiments):
+            if REGISTRY[config.kind].takes_periodic_depth:
+                continue
+            if not self.fidelity_for(config).periodic_depth:
+                continue
+            own = "periodic_depth" in config.fidelity
+            where = f"experiments.{k}.fidelity" if own else "fidelity"
+            raise ConfigError(
+                f"{where}.periodic_depth: {config.kind} ({config.label}) has no periodic "
+                f"depth to model, got periodic_depth=true; only the plane tests "
+                f"{', '.join(plane_tests)} take it"
+                + (
+                    ""
+                    if own
+                    else "; set it per experiment in experiments.<n>.fidelity instead of "
+                    "the workflow's fidelity block"
+                ),
+                field=f"{where}.periodic_depth",
             )
         return self
 

@@ -40,6 +40,9 @@ class Experiment:
     Geometry: ClassVar[type[Geometry]]
     #: measure name -> unit
     measures: ClassVar[dict[str, str]]
+    #: Whether the deck can model the depth (y) as periodic (``fidelity.periodic_depth``):
+    #: only plane tests, whose measured faces are uniform along the depth, can.
+    takes_periodic_depth: ClassVar[bool] = False
 
     def scene(self, spec: RunSpec, dt: float) -> Scene:
         raise NotImplementedError

@@ -48,6 +48,7 @@ from orchestrator.experiments.rig import (
     require,
     scaled,
     velocity_bound,
+    wrapped_depth,
 )
 from orchestrator.measures.flow import discharge
 from orchestrator.measures.masses import Box, opening_blocked, tally_regions
@@ -141,6 +142,7 @@ class DrawDown(Experiment):
     version = 1
     template = "draw_down.in.j2"
     Geometry = DrawDownGeometry
+    takes_periodic_depth = True
     measures: ClassVar[dict[str, str]] = {
         "shear_angle_upper_deg": "deg",
         "shear_angle_upper_std_deg": "deg",
@@ -158,6 +160,7 @@ class DrawDown(Experiment):
         lay = layout(spec)
         g: DrawDownGeometry = spec.geometry
         r = spec.material.max_radius
+        periodic = spec.fidelity.periodic_depth
         half_w, half_d, half_slot = lay.width / 2, lay.depth / 2, lay.opening_width / 2
         middle = slotted_plate(-half_w, half_w, -half_d, half_d, -half_slot, half_slot, lay.plate_z)
         door = plate(-half_slot, half_slot, -half_d, half_d, lay.plate_z)
@@ -165,7 +168,8 @@ class DrawDown(Experiment):
         fill_time = 2.0 * free_fall_time(lay.insert_zhi - lay.plate_z) + 0.05
         drain_time = 2.0 * free_fall_time(lay.plate_z) + 0.1
         variables: dict[str, Any] = {
-            "box": domain(half_w, half_d, 0.0, lay.top, 2 * r),
+            "box": domain(half_w, half_d, 0.0, lay.top, 2 * r, periodic),
+            "periodic_depth": periodic,
             "skin": r,
             "half_width": half_w,
             "half_depth": half_d,
@@ -189,16 +193,16 @@ class DrawDown(Experiment):
             PLATE_FILE: stl_text(middle, "plate"),
             DOOR_FILE: stl_text(door, "door"),
         }
-        warnings = across_warnings(
-            {
-                "width": lay.width,
-                "depth": lay.depth,
-                "opening_width": lay.opening_width,
-                "fill_height": lay.fill_height,
-                "lower_height": lay.plate_z,
-            },
-            lay.diameter,
-        )
+        sizes = {
+            "width": lay.width,
+            "depth": lay.depth,
+            "opening_width": lay.opening_width,
+            "fill_height": lay.fill_height,
+            "lower_height": lay.plate_z,
+        }
+        if periodic:
+            del sizes["depth"]
+        warnings = across_warnings(sizes, lay.diameter)
         return Scene(variables=variables, files=files, warnings=warnings)
 
     def read(self, run_dir: Path) -> FrameSeries:
@@ -207,6 +211,8 @@ class DrawDown(Experiment):
     def evaluate(self, outputs: FrameSeries, spec) -> dict[str, Any]:
         lay = layout(spec)
         frame, series = outputs.frame, outputs.series
+        if spec.fidelity.periodic_depth:
+            frame = wrapped_depth(frame, lay.depth)
         tally = tally_regions(frame, {"upper": lay.upper_box, "lower": lay.lower_box})
         initial = float(series["mass_upper"][0] + series["mass_lower"][0])
         blocked = opening_blocked(frame, lay.above_slot, lay.below_slot)

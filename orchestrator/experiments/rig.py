@@ -7,6 +7,7 @@ random insertion needs a taller region than the settled bed (INSERT_PACKING).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -94,16 +95,40 @@ def depth_slices(depth: float, diameter: float) -> int:
     return max(1, int(depth / (SLICE_DIAMETERS * diameter)))
 
 
-def domain(half_x: float, half_y: float, z_low: float, z_high: float, margin: float):
+def domain(
+    half_x: float,
+    half_y: float,
+    z_low: float,
+    z_high: float,
+    margin: float,
+    periodic_depth: bool = False,
+):
     """The simulation box ``[xlo, xhi, ylo, yhi, zlo, zhi]`` around a centred rig."""
     return [
         -half_x - margin,
         half_x + margin,
-        -half_y - margin,
-        half_y + margin,
+        *depth_extent(half_y, margin, periodic_depth),
         z_low - margin,
         z_high + margin,
     ]
+
+
+def depth_extent(half_depth: float, margin: float, periodic_depth: bool) -> tuple[float, float]:
+    """The box's y bounds: the period itself when the depth is periodic, else the walls
+    plus ``margin``."""
+    clearance = 0.0 if periodic_depth else margin
+    return (-half_depth - clearance, half_depth + clearance)
+
+
+def wrapped_depth(frame: ParticleFrame, depth: float) -> ParticleFrame:
+    """``frame`` with every y wrapped into the period ``[-depth/2, depth/2)``.
+
+    The engine wraps positions only when it rebuilds its neighbour lists, so a dumped
+    particle may sit up to half a skin beyond the periodic boundary.
+    """
+    positions = frame.positions.copy()
+    positions[:, 1] = np.mod(positions[:, 1] + depth / 2, depth) - depth / 2
+    return dataclasses.replace(frame, positions=positions)
 
 
 def velocity_bound(height: float) -> float:

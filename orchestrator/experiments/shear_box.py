@@ -35,10 +35,12 @@ from orchestrator.experiments.rig import (
     FlowRigGeometry,
     across_warnings,
     bed_layout,
+    depth_extent,
     depth_slices,
     require,
     scaled,
     velocity_bound,
+    wrapped_depth,
 )
 from orchestrator.io import ParticleFrame, read_dump, read_series
 from orchestrator.measures.masses import Box, tally_regions
@@ -111,6 +113,7 @@ class ShearBox(Experiment):
     version = 1
     template = "shear_box.in.j2"
     Geometry = ShearBoxGeometry
+    takes_periodic_depth = True
     measures: ClassVar[dict[str, str]] = {
         "shear_angle_deg": "deg",
         "shear_angle_std_deg": "deg",
@@ -124,6 +127,7 @@ class ShearBox(Experiment):
         lay = layout(spec)
         g: ShearBoxGeometry = spec.geometry
         r = spec.material.max_radius
+        periodic = spec.fidelity.periodic_depth
         half_d = lay.depth / 2
         fill_time = 2.0 * free_fall_time(lay.insert_zhi) + 0.05
         slump_time = 2.0 * free_fall_time(lay.top - lay.catch_z) + 0.1
@@ -132,11 +136,11 @@ class ShearBox(Experiment):
             "box": [
                 -margin,
                 lay.length + lay.runout + margin,
-                -half_d - margin,
-                half_d + margin,
+                *depth_extent(half_d, margin, periodic),
                 lay.catch_z - margin,
                 lay.top + margin,
             ],
+            "periodic_depth": periodic,
             "skin": r,
             "length": lay.length,
             "half_depth": half_d,
@@ -159,10 +163,10 @@ class ShearBox(Experiment):
             "velocity_bound": velocity_bound(lay.top - lay.catch_z),
         }
         files = {LEDGE_FILE: stl_text(plate(0.0, lay.length, -half_d, half_d, 0.0), "ledge")}
-        warnings = across_warnings(
-            {"length": lay.length, "depth": lay.depth, "fill_height": lay.fill_height},
-            lay.diameter,
-        )
+        sizes = {"length": lay.length, "depth": lay.depth, "fill_height": lay.fill_height}
+        if periodic:
+            del sizes["depth"]
+        warnings = across_warnings(sizes, lay.diameter)
         return Scene(variables=variables, files=files, warnings=warnings)
 
     def read(self, run_dir: Path) -> ShearBoxOutputs:
@@ -176,6 +180,8 @@ class ShearBox(Experiment):
     def evaluate(self, outputs: ShearBoxOutputs, spec) -> dict[str, Any]:
         lay = layout(spec)
         frame = outputs.frame
+        if spec.fidelity.periodic_depth:
+            frame = wrapped_depth(frame, lay.depth)
         tally = tally_regions(frame, {"box": lay.box, "falling": lay.below_ledge})
         y = (-lay.depth / 2, lay.depth / 2)
         angle = face_angle(frame, [(lay.length, 0.0)], y, 0.0, slices=lay.slices)
