@@ -5,9 +5,10 @@ A point of the parameter box is inside measure i's band when
 repeat spread ``s_i``, and ``u_i`` the posterior standard deviation of the surface's mean
 there, its own noise taken out): where the runs scatter more than the band and are too
 few to average it out, the surface is not known well enough to exclude a point, and the
-region grows, so a noisy calibration cannot claim ``unique``. The feasible region is the intersection of all bands; the answer is
-the point of least cumulative error ``sum_i w_i ((y_i - t_i) / e_i)^2`` inside it, taken
-in expectation over the surfaces' posterior (so an unexplored corner is not the answer).
+region grows, so a noisy calibration cannot claim ``unique``. The feasible region is the
+intersection of all bands; the answer is the point of least cumulative error
+``sum_i w_i ((y_i - t_i) / e_i)^2`` inside it, taken in expectation over the surfaces'
+posterior (so an unexplored corner is not the answer).
 
 Verdicts: ``unique`` when the feasible region spans at most ``unique_extent`` of every
 parameter's range; ``ambiguous`` when it is larger (one measure over two parameters is
