@@ -19,6 +19,14 @@ cumulative error of the evaluated points against runs, one panel per problem).
     .venv/bin/python bench/calibration_efficiency.py --acces-seeds 3 # ACCES on all (slow)
     .venv/bin/python bench/calibration_efficiency.py --no-peers      # demcal and random only
     .venv/bin/python bench/calibration_efficiency.py --chart-only    # redraw from the JSON
+    .venv/bin/python bench/calibration_efficiency.py --engine        # LIGGGHTS, ~1.5 h
+
+``--engine`` runs the one problem whose forward model is the engine itself
+(bench/engine_forward.py: the lifting cylinder and draw-down smoke decks of
+workflows/gsmc_example.yaml, targets made by them at the hidden truth with other seeds),
+one seed, 24 runs per method beside the factorial's 64, and writes
+bench/out/calibration_efficiency_engine.*; every answer is run once more to tell whether
+it is really inside the bands.
 
 The peers' environment: see bench/README.md ("Calibration efficiency"). ACCES runs each
 evaluation in a new Python process (about 0.4 s of CPU here), which dominates its wall
@@ -59,8 +67,9 @@ COLORS = {
 }
 #: One factorial grid spacing in the unit box: an answer this close "matches" it.
 MATCH = 1.0 / 7.0
-#: Runs of each method but the factorial on the engine problem (~20 s of CPU each).
-ENGINE_BUDGET = 32
+#: Runs of each method but the factorial on the engine problem (~20 s of CPU each; three
+#: rounds of the peers' populations of 8).
+ENGINE_BUDGET = 24
 
 
 # --- demcal's methods and the random baseline (this environment) -------------------------
@@ -572,7 +581,7 @@ def main(argv=None) -> int:
     parser.add_argument("--engine", action="store_true", help="the LIGGGHTS problem only")
     parser.add_argument("--seeds", nargs="+", type=int, help="default 0 1 2 (--engine: 0)")
     parser.add_argument("--acces-seeds", type=int, help="how many of --seeds (default 1, all)")
-    parser.add_argument("--budget", type=int, help="runs (default 64, the factorial's; 32)")
+    parser.add_argument("--budget", type=int, help="runs (default 64; --engine: 24)")
     parser.add_argument("--batch", type=int, default=2, help="GSMC proposals per round")
     parser.add_argument("--jobs", type=int, default=2, help="ACCES runner processes")
     parser.add_argument("--peers-python", type=Path, default=PEERS_PYTHON)
