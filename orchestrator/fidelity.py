@@ -202,10 +202,12 @@ class LadderReport:
             )
         measured = c.get("measured")
         if measured:
+            ratio = measured["speedup"]
+            cost = measured["ranked_by"].replace("_", " ")
+            cheaper = f"{ratio:.2g}x less" if ratio >= 1 else f"{1 / ratio:.2g}x more"
             lines.append(
                 f"  combination run ({measured['complete']}/{measured['seeds']} complete): "
-                f"{measured['speedup']:.2g}x less {measured['ranked_by'].replace('_', ' ')} "
-                f"than the workflow as given; "
+                f"{cheaper} {cost} than the workflow as given; "
                 + (
                     "every judged measure within tolerance"
                     if measured["acceptable"]
@@ -664,9 +666,14 @@ def judged_measures(
 
 
 def _within(stats: dict[str, float], tolerance: float | None, confidence: float) -> bool | None:
-    """|deviation| + confidence x its standard error <= tolerance (None: not judged)."""
+    """|deviation| + confidence x its standard error <= tolerance (None: not judged).
+
+    A deviation whose standard error exceeds the tolerance is not resolved by the seeds:
+    it may be within by chance, so it is not."""
     if tolerance is None or not math.isfinite(stats["deviation"]):
         return None
+    if math.isfinite(stats["se"]) and stats["se"] > tolerance:
+        return False
     margin = 0.0
     if confidence > 0:
         if not math.isfinite(stats["se"]):
@@ -777,13 +784,6 @@ def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, A
         "as_given_cost_ratio": next((r[cost] / best[cost] for r in records if r["as_given"]), None),
         "deviations": {m: best[f"{m}_deviation"] for m in judged},
     }
-    for m in judged:
-        se, tol = best[f"{m}_deviation_se"], best[f"{m}_tolerance"]
-        if tol is not None and math.isfinite(se) and se > tol:
-            out["notes"].append(
-                f"{m}: the seed noise of the deviation ({se:.3g}) exceeds the tolerance "
-                f"({tol:.3g}); more seeds are needed to tell the rungs apart"
-            )
     for r in records:
         if r["complete"] < r["seeds"]:
             out["notes"].append(
@@ -792,6 +792,18 @@ def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, A
         elif r["overlap_too_large"]:
             out["notes"].append(f"{r['rung']}: overlap_too_large, not eligible")
         elif not r["acceptable"]:
+            noisy = [
+                f"{m} {r[f'{m}_deviation']:+.3g} +- {r[f'{m}_deviation_se']:.2g}"
+                for m in judged
+                if r[f"{m}_tolerance"] is not None and r[f"{m}_deviation_se"] > r[f"{m}_tolerance"]
+            ]
+            if noisy:
+                out["notes"].append(
+                    f"{r['rung']}: not resolved, the seed noise of its deviation exceeds the "
+                    f"tolerance ({'; '.join(noisy)}); more seeds are needed to tell it from "
+                    "the most faithful rung"
+                )
+                continue
             unresolved = [
                 f"{m} {r[f'{m}_deviation']:+.3g} +- {r[f'{m}_deviation_se']:.2g}"
                 for m in judged

@@ -552,7 +552,14 @@ class StageConfig(Strict):
 
 
 #: The knobs of the default fidelity ladders (orchestrator/fidelity.py documents them).
-LADDER_KNOBS = ("particles", "youngs_modulus", "timestep_fraction", "settle_velocity", "speed")
+LADDER_KNOBS = (
+    "particles",
+    "youngs_modulus",
+    "timestep_fraction",
+    "settle_velocity",
+    "speed",
+    "coarse_graining",
+)
 
 
 class FidelityRung(Strict):

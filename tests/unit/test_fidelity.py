@@ -246,6 +246,9 @@ def test_noise_larger_than_the_tolerance_is_said(monkeypatch, tmp_path):
     report = run_ladder(data(**PARTICLE_RUNGS), out=tmp_path / "out", seeds=3, write=False)
     notes = " ".join(report.knobs["particles"]["notes"])
     assert "more seeds are needed" in notes
+    # seed noise 2 deg: no cheaper rung's deviation is resolved to 1 deg, however close
+    # its mean happens to come
+    assert report.knobs["particles"]["recommended"] == "p1600"
 
 
 def test_without_targets_every_float_measure_is_judged_at_the_relative_tolerance():
