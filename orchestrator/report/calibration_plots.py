@@ -86,6 +86,7 @@ def _figure(cal: Calibrator, result: Result, surfaces, best_unit, i, j, units):
         spread=cal.spread(),
         widen=cal.widen,
         blocked=cal.blocked(),
+        noise={n: s.noise_std for n, s in surfaces.items()},
     )
     measures = list(cal.targets)
     panels = len(measures) + (2 if j is not None else 1)
