@@ -205,20 +205,27 @@ class LadderReport:
             ratio = measured["speedup"]
             cost = measured["ranked_by"].replace("_", " ")
             cheaper = f"{ratio:.2g}x less" if ratio >= 1 else f"{1 / ratio:.2g}x more"
+            if measured["most_faithful"]:
+                verdict = "every knob's most faithful rung: the most faithful scene itself"
+            elif measured["acceptable"]:
+                verdict = "every judged measure within tolerance"
+            else:
+                verdict = "NOT within tolerance: apply knob by knob instead"
             lines.append(
                 f"  combination run ({measured['complete']}/{measured['seeds']} complete): "
-                f"{cheaper} {cost} than the workflow as given; "
-                + (
-                    "every judged measure within tolerance"
-                    if measured["acceptable"]
-                    else "NOT within tolerance: apply knob by knob instead"
-                )
+                f"{cheaper} {cost} than the workflow as given; {verdict}"
             )
             for m, v in measured["measures"].items():
                 tol = "n/a" if v["tolerance"] is None else f"{v['tolerance']:.3g}"
                 lines.append(
-                    f"    {m}: {v['mean']:.4g}, {v['deviation']:+.3g} +- {v['deviation_se']:.2g} "
-                    f"from the most faithful rungs (tolerance {tol})"
+                    f"    {m}: {v['mean']:.4g}; the workflow as given differs by "
+                    f"{-v['offset_from_as_given']:+.3g} +- {v['offset_se']:.2g}"
+                    + (
+                        f" (the knobs one by one: {-v['knobs_added']:+.3g})"
+                        if measured["most_faithful"]
+                        else f"; {v['deviation']:+.3g} +- {v['deviation_se']:.2g} from the "
+                        f"most faithful rungs (tolerance {tol})"
+                    )
                 )
             lines.extend(f"    note: {note}" for note in measured["notes"])
         lines.extend(f"  note: {note}" for note in c.get("notes", []))
@@ -795,7 +802,9 @@ def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, A
             noisy = [
                 f"{m} {r[f'{m}_deviation']:+.3g} +- {r[f'{m}_deviation_se']:.2g}"
                 for m in judged
-                if r[f"{m}_tolerance"] is not None and r[f"{m}_deviation_se"] > r[f"{m}_tolerance"]
+                if r[f"{m}_tolerance"] is not None
+                and r[f"{m}_deviation_se"] > r[f"{m}_tolerance"]
+                and abs(r[f"{m}_deviation"]) - 2 * r[f"{m}_deviation_se"] <= r[f"{m}_tolerance"]
             ]
             if noisy:
                 out["notes"].append(
@@ -896,8 +905,11 @@ def measure_combination(
     """What the ``combined`` rung measured against the workflow as given (both from
     ``_values``): cost ratio, and per judged measure the deviation from the most faithful
     rungs, i.e. the combination's offset from the workflow as given plus, for every knob,
-    the as-given rung's deviation from that knob's most faithful rung (pure)."""
+    the as-given rung's deviation from that knob's most faithful rung (pure). When every
+    knob recommends its most faithful rung, the combination is the most faithful scene
+    itself: its deviation is 0, and the sum says how far the knobs' effects add up."""
     seeds = report.seeds
+    faithful = all(k["recommended"] == k["reference"] for k in report.knobs.values())
     table = report.table
     given_rows = table[table["as_given"]] if "as_given" in table else table.iloc[0:0]
     out: dict[str, Any] = {"complete": combined["complete"], "seeds": seeds, "measures": {}}
@@ -916,6 +928,7 @@ def measure_combination(
         np.mean(v["wall_time_s"]) if v["wall_time_s"] else math.nan for v in (combined, as_given)
     ]
     out["wall_time_s"], out["as_given_wall_time_s"] = map(float, walls)
+    out["most_faithful"] = faithful
     acceptable = combined["complete"] == seeds and seeds > 0
     notes = []
     for m, judge in report.judged.items():
@@ -932,12 +945,16 @@ def measure_combination(
             variance += float(mine[f"{m}_deviation_se"].iloc[0]) ** 2
         stats = {"deviation": deviation, "se": math.sqrt(variance)}
         tolerance = _tolerance(judge, offset["reference_mean"])
+        if faithful:
+            stats = {"deviation": 0.0, "se": 0.0}
         within = _within(stats, tolerance, ladder.confidence)
         out["measures"][m] = {
             "mean": offset["mean"],
             "std": offset["std"],
             "offset_from_as_given": offset["deviation"],
-            "deviation": deviation,
+            "offset_se": offset["se"],
+            "knobs_added": deviation - offset["deviation"],
+            "deviation": stats["deviation"],
             "deviation_se": stats["se"],
             "tolerance": tolerance,
             "within": within,

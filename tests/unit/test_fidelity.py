@@ -237,6 +237,15 @@ def test_a_rung_with_failed_or_too_soft_runs_is_never_recommended(monkeypatch, t
     assert "lost_atoms x1" in table.loc["p400", "failures"]
     assert table.loc["p800", "overlap_too_large"]
     assert report.knobs["particles"]["recommended"] == "p1600"
+    # so the combination is the most faithful scene itself, and says how far the
+    # workflow as given (400 particles) is from it: 31.0 against 31.75
+    measured = report.combined["measured"]
+    assert measured["most_faithful"] and measured["acceptable"]
+    aor = measured["measures"]["aor_deg"]
+    assert aor["deviation"] == 0.0
+    assert aor["offset_from_as_given"] == pytest.approx(0.75)
+    assert aor["knobs_added"] == pytest.approx(-0.75)
+    assert "the workflow as given differs by -0.75" in report.describe()
     notes = " ".join(report.knobs["particles"]["notes"])
     assert "p400: 2/3 complete" in notes and "p800: overlap_too_large" in notes
 
