@@ -219,9 +219,9 @@ class LadderReport:
                 tol = "n/a" if v["tolerance"] is None else f"{v['tolerance']:.3g}"
                 lines.append(
                     f"    {m}: {v['mean']:.4g}; the workflow as given differs by "
-                    f"{-v['offset_from_as_given']:+.3g} +- {v['offset_se']:.2g}"
+                    f"{0.0 - v['offset_from_as_given']:+.3g} +- {v['offset_se']:.2g}"
                     + (
-                        f" (the knobs one by one: {-v['knobs_added']:+.3g})"
+                        f" (the knobs one by one add up to {v['knobs_added'] + 0.0:+.3g})"
                         if measured["most_faithful"]
                         else f"; {v['deviation']:+.3g} +- {v['deviation_se']:.2g} from the "
                         f"most faithful rungs (tolerance {tol})"

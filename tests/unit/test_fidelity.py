@@ -246,6 +246,7 @@ def test_a_rung_with_failed_or_too_soft_runs_is_never_recommended(monkeypatch, t
     assert aor["offset_from_as_given"] == pytest.approx(0.75)
     assert aor["knobs_added"] == pytest.approx(-0.75)
     assert "the workflow as given differs by -0.75" in report.describe()
+    assert "the knobs one by one add up to -0.75" in report.describe()
     notes = " ".join(report.knobs["particles"]["notes"])
     assert "p400: 2/3 complete" in notes and "p800: overlap_too_large" in notes
 
