@@ -28,7 +28,8 @@ coarse_graining    ``fidelity.particle_scale`` coarse graining by 1, 1.3, 1.6  1
                    (radii x factor, rig kept: 1, 0.46, 0.24 x the particles)
 =================  ==========================================================  =========
 
-The per-knob recommendations together are then *run* as one more rung, ``combined``,
+With two knobs or more, the per-knob recommendations together are then *run* as one
+more rung, ``combined``,
 beside the workflow as given: its measured cost ratio, and its deviation from the most
 faithful rungs (its measured offset from the workflow as given plus the as-given rung's
 deviation in each knob), judged like a rung's. The knobs' interactions are thus measured,
@@ -479,7 +480,7 @@ def run_ladder(
         as_given=given,
         experiment_index=[e.label for e in base.experiments].index(label),
     )
-    if report.combined.get("overrides") and not stop.is_set():
+    if len(report.knobs) > 1 and report.combined.get("overrides") and not stop.is_set():
         combined = Rung(COMBINED, COMBINED, report.combined["overrides"])
         found = {
             name: run_rung(name, rung_workflow(base, rung, label))

@@ -82,7 +82,8 @@ def test_deviation_is_measured_from_the_most_faithful_rung(ladder):
     difference = table.loc["p150", "aor_deg_mean"] - table.loc["p300", "aor_deg_mean"]
     assert table.loc["p150", "aor_deg_deviation"] == pytest.approx(difference)
     assert table.loc["p150", "aor_deg_std"] > 0  # seeds differ
-    within = abs(difference) <= 1.0  # the smoke target's error
+    # within the smoke target's error, and resolved by the seeds
+    within = abs(difference) <= 1.0 and table.loc["p150", "aor_deg_deviation_se"] <= 1.0
     same_heaps = table.loc["p150", "heap_formed_mean"] == table.loc["p300", "heap_formed_mean"]
     assert knob["recommended"] == ("p150" if within and same_heaps else "p300")
 

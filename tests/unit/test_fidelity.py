@@ -237,16 +237,7 @@ def test_a_rung_with_failed_or_too_soft_runs_is_never_recommended(monkeypatch, t
     assert "lost_atoms x1" in table.loc["p400", "failures"]
     assert table.loc["p800", "overlap_too_large"]
     assert report.knobs["particles"]["recommended"] == "p1600"
-    # so the combination is the most faithful scene itself, and says how far the
-    # workflow as given (400 particles) is from it: 31.0 against 31.75
-    measured = report.combined["measured"]
-    assert measured["most_faithful"] and measured["acceptable"]
-    aor = measured["measures"]["aor_deg"]
-    assert aor["deviation"] == 0.0
-    assert aor["offset_from_as_given"] == pytest.approx(0.75)
-    assert aor["knobs_added"] == pytest.approx(-0.75)
-    assert "the workflow as given differs by -0.75" in report.describe()
-    assert "the knobs one by one add up to -0.75" in report.describe()
+    assert "measured" not in report.combined  # one knob: nothing to combine
     notes = " ".join(report.knobs["particles"]["notes"])
     assert "p400: 2/3 complete" in notes and "p800: overlap_too_large" in notes
 
@@ -445,11 +436,13 @@ def test_with_confidence_a_rung_must_be_within_tolerance_by_its_standard_errors(
 
 class InteractingTask(CostTask):
     """Angle 32 - 200 / N; the 0.3 time step lowers it by 0.1, but by 0.6 below 400
-    particles: each knob alone is within 1 degree, the two together are not."""
+    particles: each knob alone is within 1 degree, the two together are not. The seed
+    scatter grows a little with the time step, so no two rungs give identical runs."""
 
     def __call__(self, spec, run_dir, keep_dumps, stop):
         outcome = super().__call__(spec, run_dir, keep_dumps, stop)
-        angle = 32.0 - 200.0 / spec.geometry.particles + 0.1 * (spec.seed - 2)
+        scatter = self.noise * (1.0 + spec.fidelity.timestep_fraction) * (spec.seed - 2)
+        angle = 32.0 - 200.0 / spec.geometry.particles + scatter
         if spec.fidelity.timestep_fraction > 0.25:
             angle -= 0.6 if spec.geometry.particles < 400 else 0.1
         outcome.result.measures["aor_deg"] = angle
@@ -500,3 +493,22 @@ def test_the_combined_recommendation_is_run_and_judged_so_an_interaction_shows(
     assert "NOT within tolerance" in report.describe()
     # 6 rungs + the combination, 3 seeds each; the as-given rung is p400 = dt0.2, cached
     assert len(fake.calls) == 3 * (6 - 1 + 1)
+
+
+def test_when_no_knob_can_be_reduced_the_combination_is_the_most_faithful_scene(
+    monkeypatch, tmp_path
+):
+    monkeypatch.setattr(sweep_module, "run_task", InteractingTask(noise=2.0))
+    report = run_ladder(data(**INTERACTING_RUNGS), out=tmp_path / "out", seeds=3, write=False)
+    assert report.knobs["particles"]["recommended"] == "p800"
+    assert report.knobs["timestep"]["recommended"] == "dt0.1"
+    # 800 particles at 0.1 (31.75) against the workflow as given, 400 at 0.2 (31.5)
+    measured = report.combined["measured"]
+    assert measured["most_faithful"] and measured["acceptable"]
+    aor = measured["measures"]["aor_deg"]
+    assert aor["deviation"] == 0.0
+    assert aor["offset_from_as_given"] == pytest.approx(0.25)
+    assert aor["knobs_added"] == pytest.approx(-0.25)
+    text = report.describe()
+    assert "the workflow as given differs by -0.25" in text
+    assert "the knobs one by one add up to -0.25" in text
