@@ -480,9 +480,9 @@ def chart(data: dict, path: Path) -> None:
     from matplotlib import pyplot as plt
 
     names = list(dict.fromkeys(c["problem"] for c in data["cases"]))
-    ncols = 3
+    ncols = min(3, len(names) + 1)
     nrows = -(-(len(names) + 1) // ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(15, 4.4 * nrows), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(5 * ncols, 4.4 * nrows), squeeze=False)
     floor = 1e-3
     budget = max(len(c.get("points", [])) for c in data["cases"])
     for ax, name in zip(axes.flat, names, strict=False):
@@ -556,7 +556,7 @@ def chart(data: dict, path: Path) -> None:
         [*handles, star, edge],
         [
             *labels,
-            "the method's answer (noise-free error)\nat the runs it spent",
+            "the method's answer, run once more\n(analytic: without noise)",
             "error 1: one measure at its band edge",
         ],
         loc="center",
