@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.experiments import get_experiment
+from orchestrator.layout import RUN_RESULT_NAME
 from orchestrator.measures.beverloo import beverloo_rate, fit_beverloo
-from orchestrator.runner import RESULT_NAME, execute
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.run.pipeline import execute
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 
 HERE = Path(__file__).resolve().parent
 RADIUS = 0.0025
@@ -66,7 +67,7 @@ def workflow(orifices_d, bin_d, fill_d, seed):
 def completed_run(spec, run_dir: Path) -> dict:
     """The result of ``spec`` in ``run_dir``: when a complete run is there, its outputs
     measured again by the current measure code; else the run, now."""
-    stored = run_dir / RESULT_NAME
+    stored = run_dir / RUN_RESULT_NAME
     if stored.exists():
         result = json.loads(stored.read_text())
         if result.get("status") == "complete":

@@ -74,7 +74,9 @@ ENGINE_BUDGET = 24
 
 # --- demcal's methods and the random baseline (this environment) -------------------------
 def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, batch: int):
-    from orchestrator.calibrate import GSMC, Factorial, Target
+    from orchestrator.calibrate.factorial import Factorial
+    from orchestrator.calibrate.gsmc import GSMC
+    from orchestrator.workflow.schema import Target
 
     targets = {m: Target(value=t, error=problem.errors[m]) for m, t in problem.targets.items()}
     if method == "factorial":

@@ -31,9 +31,9 @@ from pathlib import Path
 import problems
 
 from orchestrator.calibrate.base import FLOW_MEASURE
-from orchestrator.campaign import tell_rows
-from orchestrator.sweep import run_sweep
-from orchestrator.workflow import Workflow, load_workflow
+from orchestrator.calibrate.loop import tell_rows
+from orchestrator.sweep.launcher import run_sweep
+from orchestrator.workflow.schema import Workflow, load_workflow
 
 WORKFLOW = problems.REPO / "workflows" / "gsmc_example.yaml"
 #: Engine seeds of the target runs; evaluations use the workflow's (seed 1).

@@ -21,7 +21,7 @@ DEFAULT_KINDS = ("lifting_cylinder", "rotating_drum")
 
 
 def spread(kind: str, seeds: int, out) -> list[dict]:
-    from orchestrator.sweep import run_sweep
+    from orchestrator.sweep.launcher import run_sweep
 
     workflow = REPO / "workflows" / f"{kind}_smoke.yaml"
     report = run_sweep(workflow, out=out, points=[{}], repeats=seeds, workers=1)

@@ -52,7 +52,8 @@ def ladder() -> dict:
 
 def phase_times(run_dir) -> dict[str, float]:
     """Simulated time at which each settle phase ended (settled or capped)."""
-    from orchestrator.engine import LOG_NAME, parse_log
+    from orchestrator.io.enginelog import parse_log
+    from orchestrator.layout import LOG_NAME
 
     summary = parse_log((run_dir / LOG_NAME).read_text())
     ended = {}

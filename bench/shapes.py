@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from orchestrator.results import results_frame
-from orchestrator.sweep import run_sweep
+from orchestrator.sweep.launcher import run_sweep
+from orchestrator.sweep.results import results_frame
 
 REPO = Path(__file__).resolve().parents[1]
 LIFTING = REPO / "workflows" / "lifting_cylinder_smoke.yaml"
@@ -248,7 +248,7 @@ def plot(shape_cases: list[dict], flow_cases: list[dict], scale_cases: list[dict
 
 def heap_views(cases: list[dict], root: Path, out: Path, friction: float = 0.5) -> None:
     """A side view of one final heap per shape at ``friction``, to see what the runs did."""
-    from orchestrator.io import read_dump
+    from orchestrator.io.dump import read_dump
     from orchestrator.report.views import plot_side_view
 
     for case in cases:

@@ -32,8 +32,8 @@ CHARTED = {
 
 def engine_cost(run_dir: Path) -> tuple[int, int]:
     """Particles inserted and particle-steps integrated, from the run's engine log."""
-    from orchestrator.engine import LOG_NAME, parse_log
-    from orchestrator.io.enginelog import read_particle_steps
+    from orchestrator.io.enginelog import parse_log, read_particle_steps
+    from orchestrator.layout import LOG_NAME
 
     log = run_dir / LOG_NAME
     return parse_log(log.read_text()).inserted, read_particle_steps(log)
@@ -41,7 +41,7 @@ def engine_cost(run_dir: Path) -> tuple[int, int]:
 
 def variant_runs(kind: str, variant: str, seeds: int, workers: int, ledger: Path) -> list[dict]:
     """The ledger rows of ``seeds`` runs of one experiment's smoke workflow in one variant."""
-    from orchestrator.sweep import run_sweep
+    from orchestrator.sweep.launcher import run_sweep
 
     workflow = REPO / "workflows" / f"{kind}_smoke.yaml"
     report = run_sweep(

@@ -26,11 +26,11 @@ def atoms(log_path) -> int | None:
 def main() -> None:
     from pathlib import Path
 
-    from orchestrator.engine import LOG_NAME
     from orchestrator.experiments import REGISTRY
+    from orchestrator.fidelity.plots import plot_runtime_overview
     from orchestrator.io.enginelog import read_particle_steps
-    from orchestrator.report.fidelity_plots import plot_runtime_overview
-    from orchestrator.sweep import run_sweep
+    from orchestrator.layout import LOG_NAME
+    from orchestrator.sweep.launcher import run_sweep
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(SCRATCH / "smoke"), help="the sweep ledger")

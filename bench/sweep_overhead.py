@@ -41,9 +41,9 @@ def workflow(runs: int, output: Path) -> dict:
 
 def plain_loop(data: dict, scratch: Path) -> float:
     """(a): render every deck first (untimed), then time liggghts on each in turn."""
-    from orchestrator.rundir import RunDir
-    from orchestrator.sweep import plan
-    from orchestrator.workflow import load_workflow
+    from orchestrator.run.rundir import RunDir
+    from orchestrator.sweep.launcher import plan
+    from orchestrator.workflow.schema import load_workflow
 
     runs = [RunDir.create(scratch, spec) for spec in plan(load_workflow(data))]
     liggghts = shutil.which("liggghts")

@@ -43,7 +43,7 @@ def ladder(guard: float) -> dict:
 
 def failures(report) -> dict[str, list[dict]]:
     """Each rung's failed runs: kind and reason, from the ledger."""
-    from orchestrator.ledger import Ledger
+    from orchestrator.sweep.ledger import Ledger
 
     with Ledger.of(report.out_dir, create=False) as ledger:
         rows = {row["run_dir"]: row for row in ledger.rows()}
@@ -59,11 +59,11 @@ def failures(report) -> dict[str, list[dict]]:
 
 def without_check(data: dict, fraction: float, seed: int, scratch) -> dict:
     """Render the unguarded deck, drop the engine's time-step check, run and classify."""
-    from orchestrator.deck import render
-    from orchestrator.engine import run_engine
     from orchestrator.errors import SimulationError
-    from orchestrator.runspec import build_specs
-    from orchestrator.workflow import load_workflow
+    from orchestrator.run.deck import render
+    from orchestrator.run.engine import run_engine
+    from orchestrator.run.runspec import build_specs
+    from orchestrator.workflow.schema import load_workflow
 
     fid = "experiments.0.fidelity"
     wf = load_workflow(

@@ -15,10 +15,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from orchestrator.deck import timestep
 from orchestrator.experiments import REGISTRY, get_experiment
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.inputs.derived import timestep
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_MATERIAL = {"radius": 0.0025, "density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}

@@ -6,10 +6,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from orchestrator.calibrate.objective import compare
-from orchestrator.deck import render, render_text
-from orchestrator.runner import RunResult, execute
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import Workflow, load_workflow
+from orchestrator.run.deck import render, render_text
+from orchestrator.run.pipeline import RunResult, execute
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import Workflow, load_workflow
 
 #: make(label) -> (update(sim_time, phase), close())
 ProgressFactory = Callable[[str], tuple[Callable[[float, str], None], Callable[[], None]]]
@@ -58,8 +58,8 @@ def run_once(
 
 def view_run(run_dir: Path, out: Path | None = None) -> Path:
     """Side and top view of a run's final frame, as PNG (default RUN_DIR/final.png)."""
-    from orchestrator.deck import FINAL_DUMP
-    from orchestrator.io import read_dump
+    from orchestrator.io.dump import read_dump
+    from orchestrator.layout import FINAL_DUMP
     from orchestrator.report.views import plot_side_view
 
     run_dir = Path(run_dir)

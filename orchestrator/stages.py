@@ -19,15 +19,11 @@ from typing import Any
 
 from orchestrator.calibrate.objective import compare
 from orchestrator.errors import ConfigError
-from orchestrator.runspec import content_id
-from orchestrator.workflow import StageConfig, Workflow, load_workflow
+from orchestrator.layout import STAGE_FILE, STAGES_DIR, STAGES_SUMMARY, WORKFLOW_COPY
+from orchestrator.run.runspec import content_id
+from orchestrator.workflow.schema import StageConfig, Workflow, load_workflow
 
 log = logging.getLogger(__name__)
-
-STAGES_DIR = "stages"
-STAGE_FILE = "stage.json"
-SUMMARY_FILE = "stages.json"
-WORKFLOW_COPY = "workflow.json"
 
 
 @dataclass
@@ -152,7 +148,7 @@ def run_stages(
             break
     staged.final = dict(fixed)
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / SUMMARY_FILE).write_text(json.dumps(staged.to_json(), indent=2, default=float))
+    (out_dir / STAGES_SUMMARY).write_text(json.dumps(staged.to_json(), indent=2, default=float))
     return staged
 
 
@@ -190,11 +186,11 @@ def _density(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
 
 def _measure_once(sub: Workflow, stage_dir: Path, options) -> dict[str, dict]:
     """Run each experiment of ``sub`` once at its values; label -> ledger row."""
-    from orchestrator.sweep import run_sweep
+    from orchestrator.sweep.launcher import run_sweep
 
     report = run_sweep(sub, out=stage_dir, points=[{}], repeats=1, **options)
     by_id = {row["id"]: row for row in report.rows}
-    from orchestrator.runspec import build_specs
+    from orchestrator.run.runspec import build_specs
 
     return {spec.label: by_id.get(spec.run_id, {}) for spec in build_specs(sub)}
 
@@ -238,7 +234,7 @@ def _direct(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
 
 
 def _calibrate(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
-    from orchestrator.campaign import calibrate
+    from orchestrator.calibrate.loop import calibrate
 
     calibration = calibrate(sub, out=stage_dir, **options)
     result = calibration.result

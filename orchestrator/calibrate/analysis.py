@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from orchestrator.calibrate.space import Space
-from orchestrator.workflow import Target
+from orchestrator.workflow.schema import Target
 
 Predictor = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 

@@ -12,7 +12,7 @@ from orchestrator.calibrate.analysis import Analysis, analyse
 from orchestrator.calibrate.space import Space
 from orchestrator.calibrate.surrogate import Surface
 from orchestrator.errors import ConfigError
-from orchestrator.workflow import Target
+from orchestrator.workflow.schema import Target
 
 #: A measure that, when False, marks a point where the test did not flow (arching).
 FLOW_MEASURE = "flowed"

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import ConfigError, SimulationError
-from orchestrator.workflow import Workflow, load_workflow
+from orchestrator.workflow.schema import Workflow, load_workflow
 
 log = logging.getLogger(__name__)
 
@@ -125,8 +125,8 @@ def calibrate_density(
     ``bulk_density_kg_m3`` target). Runs go to ``out`` (default: the workflow's output)
     under ``runs/<run id>``; a failed run raises SimulationError.
     """
-    from orchestrator.runner import execute
-    from orchestrator.runspec import build_specs
+    from orchestrator.run.pipeline import execute
+    from orchestrator.run.runspec import build_specs
 
     workflow = load_workflow(source, overrides)
     config = _density_experiment(workflow, experiment)

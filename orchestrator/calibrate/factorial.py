@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from orchestrator.calibrate.base import Calibrator, Result
-from orchestrator.design import full_factorial
+from orchestrator.sweep.design import full_factorial
 
 
 class Factorial(Calibrator):

@@ -10,7 +10,7 @@ from orchestrator.experiments.confined_compression import ConfinedCompression
 from orchestrator.experiments.direct_shear import DirectShear
 from orchestrator.experiments.discharge import Discharge
 from orchestrator.experiments.draw_down import DrawDown
-from orchestrator.experiments.drop_test import DropTest
+from orchestrator.experiments.drop import DropTest
 from orchestrator.experiments.funnel import Funnel
 from orchestrator.experiments.inclined_wall import InclinedWall
 from orchestrator.experiments.lifting_cylinder import LiftingCylinder

@@ -16,22 +16,21 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from orchestrator.deck import FINAL_DUMP, GRAVITY, Scene, mean_particle_volume, steps
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import (
     Experiment,
     Geometry,
+    Scene,
     free_fall_time,
     particles_across_warning,
+    steps,
 )
 from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
-from orchestrator.io import ParticleFrame, read_dump
-from orchestrator.measures.density import (
-    Box,
-    container_fill,
-    core_packing_fraction,
-    inset,
-)
+from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.io.dump import read_dump
+from orchestrator.io.frame import ParticleFrame
+from orchestrator.layout import FINAL_DUMP
+from orchestrator.measures.density import Box, container_fill, core_packing_fraction, inset
 
 FILLED_DUMP = "filled.dump"
 

@@ -29,9 +29,9 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.deck import Scene, steps
-from orchestrator.experiments.base import Experiment, Geometry, free_fall_time
-from orchestrator.experiments.rig import (
+from orchestrator.experiments.base import Experiment, Geometry, Scene, free_fall_time, steps
+from orchestrator.experiments.meshes import annulus, frustum, stl_text
+from orchestrator.experiments.sizing import (
     SERIES_FILE,
     FrameSeries,
     across_warnings,
@@ -43,9 +43,8 @@ from orchestrator.experiments.rig import (
     scaled,
     velocity_bound,
 )
+from orchestrator.measures.density import particle_masses
 from orchestrator.measures.drained import drained_angle
-from orchestrator.measures.masses import particle_masses
-from orchestrator.rigs import annulus, frustum, stl_text
 
 MESH_FILE = "cylinder.stl"
 #: The catch floor lies this many particle diameters below the base.

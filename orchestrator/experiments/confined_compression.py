@@ -17,13 +17,12 @@ from typing import Any, ClassVar
 
 from pydantic import Field, model_validator
 
-from orchestrator.deck import Scene, steps
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import Experiment, Geometry
+from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
 from orchestrator.experiments.cylinder_bed import bed_size, cylinder_bed
-from orchestrator.io import read_series
+from orchestrator.experiments.meshes import annulus, stl_text
+from orchestrator.io.series import read_series
 from orchestrator.measures.compression import compression_curve
-from orchestrator.rigs import annulus, stl_text
 
 PISTON_FILE = "piston.stl"
 SERIES_FILE = "compression.txt"

@@ -6,10 +6,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from orchestrator.deck import GRAVITY, mean_particle_volume, steps
-from orchestrator.experiments.base import free_fall_time, particles_across_warning
+from orchestrator.experiments.base import free_fall_time, particles_across_warning, steps
 from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
-from orchestrator.rigs import open_cylinder, stl_text
+from orchestrator.experiments.meshes import open_cylinder, stl_text
+from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 
 CYLINDER_FILE = "cylinder.stl"
 

@@ -25,17 +25,19 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.deck import GRAVITY, Scene, mean_particle_volume, steps
 from orchestrator.experiments.base import (
     Experiment,
     Geometry,
+    Scene,
     free_fall_time,
     particles_across_warning,
+    steps,
 )
 from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
-from orchestrator.io import read_series
+from orchestrator.experiments.meshes import box_sides, plate, rectangular_frame, stl_text
+from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.io.series import read_series
 from orchestrator.measures.shear import shear_test, yield_locus
-from orchestrator.rigs import box_sides, plate, rectangular_frame, stl_text
 
 SERIES_FILE = "shear.txt"
 LOWER_FILE = "lower_{}.stl"

@@ -33,9 +33,9 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.deck import FINAL_DUMP, Scene, steps
-from orchestrator.experiments.base import Experiment, free_fall_time
-from orchestrator.experiments.rig import (
+from orchestrator.experiments.base import Experiment, Scene, free_fall_time, steps
+from orchestrator.experiments.meshes import annulus, plate_with_hole, stl_text
+from orchestrator.experiments.sizing import (
     SERIES_FILE,
     TALLY_FILE,
     BedLayout,
@@ -47,11 +47,13 @@ from orchestrator.experiments.rig import (
     scaled,
     velocity_bound,
 )
-from orchestrator.io import ParticleFrame, read_dump, read_series
+from orchestrator.io.dump import read_dump
+from orchestrator.io.frame import ParticleFrame
+from orchestrator.io.series import read_series
+from orchestrator.layout import FINAL_DUMP
 from orchestrator.measures.density import core_packing_fraction, inset
 from orchestrator.measures.flow import discharge
 from orchestrator.measures.masses import Box, opening_blocked, tally_regions
-from orchestrator.rigs import annulus, plate_with_hole, stl_text
 
 BOTTOM_FILE = "bottom.stl"
 SHUTTER_FILE = "shutter.stl"

@@ -33,9 +33,9 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from orchestrator.deck import Scene, steps
-from orchestrator.experiments.base import Experiment, free_fall_time
-from orchestrator.experiments.rig import (
+from orchestrator.experiments.base import Experiment, Scene, free_fall_time, steps
+from orchestrator.experiments.meshes import plate, slotted_plate, stl_text
+from orchestrator.experiments.sizing import (
     SERIES_FILE,
     BedLayout,
     FlowRigGeometry,
@@ -53,7 +53,6 @@ from orchestrator.experiments.rig import (
 from orchestrator.measures.flow import discharge
 from orchestrator.measures.masses import Box, opening_blocked, tally_regions
 from orchestrator.measures.slopes import face_angle, ridge_angle
-from orchestrator.rigs import plate, slotted_plate, stl_text
 
 PLATE_FILE = "plate.stl"
 DOOR_FILE = "door.stl"

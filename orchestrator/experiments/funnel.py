@@ -30,11 +30,11 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.deck import Scene, mean_particle_volume, steps
 from orchestrator.errors import MeasureError
-from orchestrator.experiments.base import Experiment, Geometry, free_fall_time
+from orchestrator.experiments.base import Experiment, Geometry, Scene, free_fall_time, steps
 from orchestrator.experiments.lifting_cylinder import BED_PACKING
-from orchestrator.experiments.rig import (
+from orchestrator.experiments.meshes import frustum, stl_text
+from orchestrator.experiments.sizing import (
     SERIES_FILE,
     FrameSeries,
     across_warnings,
@@ -45,11 +45,11 @@ from orchestrator.experiments.rig import (
     scaled,
     velocity_bound,
 )
-from orchestrator.io import ParticleFrame
+from orchestrator.inputs.derived import mean_particle_volume
+from orchestrator.io.frame import ParticleFrame
 from orchestrator.measures.aor import MIN_PARTICLES, angle_of_repose
+from orchestrator.measures.density import particle_masses
 from orchestrator.measures.flow import discharge
-from orchestrator.measures.masses import particle_masses
-from orchestrator.rigs import frustum, stl_text
 
 MESH_FILE = "funnel.stl"
 #: The heap the floor must hold is sized at this low angle, so that it fits with margin.

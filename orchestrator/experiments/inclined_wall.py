@@ -16,10 +16,10 @@ from typing import Any, ClassVar
 
 from pydantic import Field, model_validator
 
-from orchestrator.deck import GRAVITY, Scene, steps
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import Experiment, Geometry
-from orchestrator.io import read_series
+from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
+from orchestrator.inputs.derived import GRAVITY
+from orchestrator.io.series import read_series
 from orchestrator.measures.inclined import sliding_onset
 
 SERIES_FILE = "tilt.txt"

@@ -15,16 +15,20 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from orchestrator.deck import FINAL_DUMP, GRAVITY, Scene, mean_particle_volume, steps
 from orchestrator.experiments.base import (
     Experiment,
     Geometry,
+    Scene,
     free_fall_time,
     particles_across_warning,
+    steps,
 )
-from orchestrator.io import ParticleFrame, read_dump
+from orchestrator.experiments.meshes import open_cylinder, stl_text
+from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.io.dump import read_dump
+from orchestrator.io.frame import ParticleFrame
+from orchestrator.layout import FINAL_DUMP
 from orchestrator.measures.aor import angle_of_repose
-from orchestrator.rigs import open_cylinder, stl_text
 
 #: Solid fractions used only to size the rig: the settled bed (poured spheres), and what
 #: the random insertion reaches reliably (insert/pack under-fills near 0.3, and split over

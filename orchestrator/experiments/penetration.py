@@ -17,12 +17,17 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.deck import Scene, steps
-from orchestrator.experiments.base import Experiment, Geometry, particles_across_warning
+from orchestrator.experiments.base import (
+    Experiment,
+    Geometry,
+    Scene,
+    particles_across_warning,
+    steps,
+)
 from orchestrator.experiments.cylinder_bed import bed_size, cylinder_bed
-from orchestrator.io import read_series
+from orchestrator.experiments.meshes import cone, open_cylinder, stl_text, translated
+from orchestrator.io.series import read_series
 from orchestrator.measures.penetration import penetration_curve
-from orchestrator.rigs import cone, open_cylinder, stl_text, translated
 
 ROD_FILE = "rod.stl"
 SERIES_FILE = "penetration.txt"

@@ -22,16 +22,23 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from orchestrator.deck import GRAVITY, Scene, mean_particle_volume, steps
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import Experiment, Geometry, particles_across_warning
-from orchestrator.io import read_dump_frames, read_series
+from orchestrator.experiments.base import (
+    Experiment,
+    Geometry,
+    Scene,
+    particles_across_warning,
+    steps,
+)
+from orchestrator.experiments.meshes import closed_drum, stl_text
+from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.io.dump import read_dump_frames
+from orchestrator.io.series import read_series
 from orchestrator.measures.drum import (
     angular_velocity_for_froude,
     dynamic_angle_of_repose,
     froude_number,
 )
-from orchestrator.rigs import closed_drum, stl_text
 
 BED_PACKING = 0.6
 INSERT_PACKING = 0.25

@@ -26,9 +26,9 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.deck import FINAL_DUMP, Scene, steps
-from orchestrator.experiments.base import Experiment, free_fall_time
-from orchestrator.experiments.rig import (
+from orchestrator.experiments.base import Experiment, Scene, free_fall_time, steps
+from orchestrator.experiments.meshes import plate, stl_text
+from orchestrator.experiments.sizing import (
     SERIES_FILE,
     TALLY_FILE,
     BedLayout,
@@ -42,10 +42,12 @@ from orchestrator.experiments.rig import (
     velocity_bound,
     wrapped_depth,
 )
-from orchestrator.io import ParticleFrame, read_dump, read_series
+from orchestrator.io.dump import read_dump
+from orchestrator.io.frame import ParticleFrame
+from orchestrator.io.series import read_series
+from orchestrator.layout import FINAL_DUMP
 from orchestrator.measures.masses import Box, tally_regions
 from orchestrator.measures.slopes import face_angle
-from orchestrator.rigs import plate, stl_text
 
 LEDGE_FILE = "ledge.stl"
 

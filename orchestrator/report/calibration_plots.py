@@ -15,7 +15,7 @@ import numpy as np
 
 from orchestrator.calibrate.analysis import evaluate_bands
 from orchestrator.calibrate.base import FLOW_MEASURE, Calibrator, Result
-from orchestrator.params import PARAMETERS
+from orchestrator.inputs.parameters import PARAMETERS
 
 RESOLUTION = 121
 BAND_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")

@@ -20,11 +20,8 @@ from typing import Any
 import jinja2
 
 from orchestrator.errors import ConfigError
+from orchestrator.layout import LEDGER_NAME, REPORT_NAME, SUMMARY_JSON, SUMMARY_MD
 
-REPORT_NAME = "report.html"
-SUMMARY_MD = "summary.md"
-SUMMARY_JSON = "summary.json"
-LEDGER_NAME = "ledger.sqlite"
 TEMPLATE_NAME = "report.html.j2"
 
 

@@ -7,7 +7,7 @@ import io
 import json
 from pathlib import Path
 
-from orchestrator.cli import main
+from orchestrator.cli.commands import main
 
 
 def run_workflow(workflow: Path, out: Path, *overrides: str, command: str = "run") -> list[dict]:

@@ -4,11 +4,12 @@ from pathlib import Path
 
 import pytest
 
-from orchestrator.engine import LOG_NAME, parse_log
 from orchestrator.experiments.bulk_density import rig
-from orchestrator.io import read_dump
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.io.dump import read_dump
+from orchestrator.io.enginelog import parse_log
+from orchestrator.layout import LOG_NAME
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_workflow
 

@@ -6,8 +6,8 @@ import pytest
 import yaml
 
 from orchestrator.api import run_once
-from orchestrator.campaign import analyse, calibrate
-from orchestrator.ledger import Ledger
+from orchestrator.calibrate.loop import analyse, calibrate
+from orchestrator.sweep.ledger import Ledger
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.engine

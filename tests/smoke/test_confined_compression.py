@@ -5,10 +5,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.deck import render_text
-from orchestrator.io import read_dump, read_series
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.io.dump import read_dump
+from orchestrator.io.series import read_series
+from orchestrator.run.deck import render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_workflow
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from orchestrator.api import run_once
-from orchestrator.io import read_dump
+from orchestrator.io.dump import read_dump
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.engine

@@ -2,11 +2,12 @@
 
 import pytest
 
-from orchestrator.engine import run_engine
 from orchestrator.errors import SimulationError
-from orchestrator.runner import execute
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import EngineConfig, load_workflow
+from orchestrator.inputs.engine import EngineConfig
+from orchestrator.run.engine import run_engine
+from orchestrator.run.pipeline import execute
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.engine

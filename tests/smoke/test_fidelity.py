@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from orchestrator.cli import main
-from orchestrator.ledger import Ledger
-from orchestrator.workflow import load_workflow
+from orchestrator.cli.commands import main
+from orchestrator.sweep.ledger import Ledger
+from orchestrator.workflow.schema import load_workflow
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.engine

@@ -6,8 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.engine import LOG_NAME, parse_log
-from orchestrator.io import read_dump, read_series
+from orchestrator.io.dump import read_dump
+from orchestrator.io.enginelog import parse_log
+from orchestrator.io.series import read_series
+from orchestrator.layout import LOG_NAME
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_levels
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.io import read_dump
+from orchestrator.io.dump import read_dump
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_levels
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.io import read_dump
-from orchestrator.shapes import with_sphere_masses
-from orchestrator.workflow import load_workflow
+from orchestrator.experiments.base import with_sphere_masses
+from orchestrator.io.dump import read_dump
+from orchestrator.workflow.schema import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_workflow
 

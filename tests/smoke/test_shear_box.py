@@ -5,8 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrator.engine import parse_log
-from orchestrator.io import read_dump, read_series
+from orchestrator.io.dump import read_dump
+from orchestrator.io.enginelog import parse_log
+from orchestrator.io.series import read_series
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_levels
 

@@ -16,11 +16,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from orchestrator.deck import templates_dir
-from orchestrator.ledger import LEDGER_NAME, Ledger
-from orchestrator.rundir import RUNS_DIR, RunDir
-from orchestrator.runner import RESULT_NAME
-from orchestrator.sweep import run_sweep
+from orchestrator.layout import LEDGER_NAME, RUN_RESULT_NAME, RUNS_DIR
+from orchestrator.run.deck import templates_dir
+from orchestrator.run.rundir import RunDir
+from orchestrator.sweep.launcher import run_sweep
+from orchestrator.sweep.ledger import Ledger
 from tests.conftest import REPO
 from tests.sweep_workflow import write_workflow
 
@@ -103,7 +103,7 @@ def resumed(tmp_path_factory) -> Resumed:
     complete_files = {}
     for run_id, status in at_kill.items():
         if status == "complete":
-            result = out / RUNS_DIR / run_id / RESULT_NAME
+            result = out / RUNS_DIR / run_id / RUN_RESULT_NAME
             complete_files[run_id] = (result.read_bytes(), result.stat().st_mtime_ns)
     report = run_sweep(workflow, out=out, workers=2)
     assert report.ok, report.failures
@@ -125,12 +125,12 @@ def test_a_killed_sweep_resumes_and_every_run_completes_exactly_once(resumed):
         expected = {"complete": 1, "running": 2, "pending": 1}[status]
         assert rows[run_id]["attempts"] == expected, (status, rows[run_id])
     for run_id, (content, mtime) in resumed.complete_files.items():
-        result = resumed.out / RUNS_DIR / run_id / RESULT_NAME
+        result = resumed.out / RUNS_DIR / run_id / RUN_RESULT_NAME
         assert (result.read_bytes(), result.stat().st_mtime_ns) == (content, mtime)
     for run_id in rows:
         run = RunDir.open(resumed.out / RUNS_DIR / run_id)
         assert run.engine_processes() == []
-        assert json.loads((run.path / RESULT_NAME).read_text())["status"] == "complete"
+        assert json.loads((run.path / RUN_RESULT_NAME).read_text())["status"] == "complete"
 
 
 def test_a_resumed_sweep_has_its_measures_and_a_third_run_changes_nothing(resumed):
@@ -155,7 +155,7 @@ def test_a_dask_local_cluster_gives_the_same_ledger_as_the_local_pool(resumed, t
 
 
 def test_the_results_export_as_csv_and_parquet(resumed, tmp_path):
-    from orchestrator.cli import main
+    from orchestrator.cli.commands import main
 
     target = tmp_path / "runs.parquet"
     assert main(["results", str(resumed.out), "--format", "parquet", "--output", str(target)]) == 0

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from orchestrator.runspec import RunSpec, build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.run.runspec import RunSpec, build_specs
+from orchestrator.workflow.schema import load_workflow
 
 MATERIAL = {"radius": 0.0025, "density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}
 

@@ -258,7 +258,7 @@ def linear_drain(mass: float, rate: float, *, interval: float = 0.005, after: fl
 def synthetic_outputs_funnel(spec):
     """A 25 deg heap on the floor under the spec's funnel, which emptied at 0.3 kg/s."""
     from orchestrator.experiments.funnel import layout
-    from orchestrator.experiments.rig import FrameSeries
+    from orchestrator.experiments.sizing import FrameSeries
 
     lay = layout(spec)
     heap = with_masses(cone_heap(25.0, radius=spec.material.max_radius, height=0.6 * lay.outlet_z))
@@ -432,7 +432,7 @@ def crater_bed(
 def synthetic_outputs_cone(spec):
     """A 40 deg crater in the spec's cylinder; 60 % of the particles were deleted."""
     from orchestrator.experiments.cone import layout
-    from orchestrator.experiments.rig import FrameSeries
+    from orchestrator.experiments.sizing import FrameSeries
 
     lay = layout(spec)
     frame = crater_bed(

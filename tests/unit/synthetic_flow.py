@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from orchestrator.experiments.rig import FrameSeries
+from orchestrator.experiments.sizing import FrameSeries
 from orchestrator.io.frame import ParticleFrame
 from tests.unit.specs import experiment_spec
 

@@ -3,7 +3,7 @@ import json
 import pytest
 import yaml
 
-from orchestrator.cli import main
+from orchestrator.cli.commands import main
 from tests.unit.analytic import SPACE, TRUTH, angle, mass
 
 

@@ -12,7 +12,9 @@ so honestly, or the test pins down the failure that bench/README.md reports.
 import numpy as np
 import pytest
 
-from orchestrator.calibrate import GSMC, Factorial, Target
+from orchestrator.calibrate.factorial import Factorial
+from orchestrator.calibrate.gsmc import GSMC
+from orchestrator.workflow.schema import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
 
 CALIBRATORS = {

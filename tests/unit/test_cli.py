@@ -1,4 +1,4 @@
-from orchestrator.cli import main
+from orchestrator.cli.commands import main
 
 
 def test_check_accepts_the_smoke_workflow(smoke_workflow, capsys):

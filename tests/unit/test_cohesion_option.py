@@ -2,10 +2,10 @@
 
 import pytest
 
-from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.run.deck import render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 
 SMOKE = "workflows/bulk_density_smoke.yaml"
 

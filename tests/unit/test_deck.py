@@ -1,9 +1,12 @@
 import pytest
 
-from orchestrator.deck import rayleigh_time, render, render_text, timestep
 from orchestrator.errors import ConfigError
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import Fidelity, Material, load_workflow
+from orchestrator.inputs.derived import rayleigh_time, timestep
+from orchestrator.inputs.fidelity import Fidelity
+from orchestrator.inputs.material import Material
+from orchestrator.run.deck import render, render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 
 
 def test_rayleigh_time_matches_the_hand_computed_value():

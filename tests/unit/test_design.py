@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from orchestrator.design import (
+from orchestrator.sweep.design import (
     full_factorial,
     latin_hypercube,
     levels_of,
@@ -15,7 +15,7 @@ from orchestrator.design import (
     repeat_seeds,
     sobol,
 )
-from orchestrator.workflow import load_workflow
+from orchestrator.workflow.schema import load_workflow
 from tests.sweep_workflow import workflow_data
 
 NAMES = ["sliding_friction", "rolling_friction", "restitution", "density"]

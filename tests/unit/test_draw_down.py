@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.draw_down import layout
-from orchestrator.experiments.rig import FrameSeries
+from orchestrator.experiments.sizing import FrameSeries
+from orchestrator.run.deck import render_text
 from tests.unit.synthetic_flow import (
     discharge_series,
     merged,

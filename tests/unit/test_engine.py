@@ -1,8 +1,9 @@
 import pytest
 
-from orchestrator.engine import EngineResult, _classify, command, parse_log
 from orchestrator.errors import SimulationError
-from orchestrator.workflow import EngineConfig
+from orchestrator.inputs.engine import EngineConfig
+from orchestrator.io.enginelog import parse_log
+from orchestrator.run.engine import EngineResult, _classify, command
 
 HEADER = (
     "    Step    Atoms         KinEng  rotational_ke           vrms           vmax        simtime"
@@ -126,7 +127,7 @@ def test_missing_engine_says_how_to_install_it(tmp_path):
 
 
 def test_mpi_ranks_prefix_mpirun(tmp_path, monkeypatch):
-    import orchestrator.engine as engine
+    import orchestrator.run.engine as engine
 
     monkeypatch.setattr(engine.shutil, "which", lambda name: f"/usr/bin/{name}")
     argv = command(tmp_path / "deck.in", EngineConfig(mpi_ranks=2))
@@ -144,7 +145,7 @@ def test_mpi_ranks_prefix_mpirun(tmp_path, monkeypatch):
 
 
 def test_progress_follows_the_log_incrementally(tmp_path):
-    from orchestrator.engine import _LogFollower
+    from orchestrator.run.engine import _LogFollower
 
     log = tmp_path / "log.liggghts"
     log.write_text(log_text(done=False) + "DEMCAL_PHASE fill\n")

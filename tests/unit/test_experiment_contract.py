@@ -2,11 +2,11 @@
 
 import pytest
 
-from orchestrator.deck import render_text
 from orchestrator.experiments import REGISTRY, get_experiment
-from orchestrator.params import PARAMETERS
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.inputs.parameters import PARAMETERS
+from orchestrator.run.deck import render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 from tests.unit import synthetic
 
 KINDS = sorted(REGISTRY)

@@ -11,10 +11,10 @@ import pandas as pd
 import pytest
 import yaml
 
-from orchestrator import sweep as sweep_module
-from orchestrator.cli import main
+from orchestrator.cli.commands import main
+from orchestrator.sweep import launcher as sweep_module
 from orchestrator.errors import ConfigError
-from orchestrator.fidelity import (
+from orchestrator.fidelity.ladder import (
     Rung,
     apply_recommendation,
     default_rungs,
@@ -24,9 +24,9 @@ from orchestrator.fidelity import (
     rung_workflow,
     summarise,
 )
-from orchestrator.runner import RunResult
-from orchestrator.task import Outcome
-from orchestrator.workflow import FidelityLadderConfig, load_workflow
+from orchestrator.run.pipeline import RunResult
+from orchestrator.run.worker import Outcome
+from orchestrator.workflow.schema import FidelityLadderConfig, load_workflow
 from tests.sweep_workflow import workflow_data
 
 PARTICLES = 400
@@ -131,7 +131,7 @@ def test_default_ladders_scale_the_workflows_own_values():
 
 
 def test_coarse_graining_rungs_keep_the_rig_and_its_first_rung_is_the_workflow_as_given():
-    from orchestrator.runspec import build_specs
+    from orchestrator.run.runspec import build_specs
 
     base = load_workflow(data())
     rungs = [r for r in default_rungs(base, "lifting_cylinder") if r.knob == "coarse_graining"]
@@ -396,7 +396,7 @@ def test_cost_is_engine_work_and_equal_work_goes_to_the_most_faithful_rung():
 
 
 def test_the_runtime_overview_sets_every_experiment_on_one_axis(tmp_path):
-    from orchestrator.report.fidelity_plots import plot_runtime_overview
+    from orchestrator.fidelity.plots import plot_runtime_overview
 
     entries = [
         {"label": "lifting_cylinder", "status": "complete", "wall_time_s": 8.0, "particles": 500},

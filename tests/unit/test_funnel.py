@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.funnel import funnel_mesh, layout
-from orchestrator.experiments.rig import FrameSeries
+from orchestrator.experiments.sizing import FrameSeries
 from orchestrator.io.frame import ParticleFrame
+from orchestrator.run.deck import render_text
 from tests.unit.specs import experiment_spec
 from tests.unit.synthetic import cone_heap, linear_drain, synthetic_outputs_funnel, with_masses
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from orchestrator.errors import MeasureError
-from orchestrator.io import read_dump
+from orchestrator.io.dump import read_dump
 from orchestrator.measures.aor import angle_of_repose
 from orchestrator.measures.image_aor import image_angle_of_repose, render_side_view
 from tests.unit.synthetic import cone_heap, heap_photo
@@ -67,7 +67,7 @@ def test_a_rendered_real_liggghts_heap_agrees_with_the_particle_measure(data_dir
 def test_measure_photo_command_prints_the_angles(tmp_path, capsys):
     import json
 
-    from orchestrator.cli import main
+    from orchestrator.cli.commands import main
 
     path = tmp_path / "lab.png"
     cv2.imwrite(str(path), heap_photo(31.0, 35.0))
@@ -81,7 +81,7 @@ def test_measure_photo_command_prints_the_angles(tmp_path, capsys):
 def test_a_workflow_target_can_be_a_photo(smoke_workflow, tmp_path):
     import yaml
 
-    from orchestrator.workflow import load_workflow
+    from orchestrator.workflow.schema import load_workflow
 
     cv2.imwrite(str(tmp_path / "heap.png"), heap_photo(29.0, 29.0))
     data = yaml.safe_load(smoke_workflow.read_text())

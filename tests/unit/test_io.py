@@ -3,7 +3,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from orchestrator.errors import ReadError
-from orchestrator.io import read_dump, read_dump_frames, read_series, read_vtk
+from orchestrator.io.dump import read_dump, read_dump_frames
+from orchestrator.io.series import read_series
+from orchestrator.io.vtk import read_vtk
 
 
 def test_reads_a_real_liggghts_dump(data_dir):

@@ -4,7 +4,8 @@ import sqlite3
 
 import pytest
 
-from orchestrator.ledger import LEDGER_NAME, Finished, Ledger, LedgerError, NewRun
+from orchestrator.layout import LEDGER_NAME
+from orchestrator.sweep.ledger import Finished, Ledger, LedgerError, NewRun
 
 
 def new(run_id: str, value: float = 0.1) -> NewRun:

@@ -6,11 +6,7 @@ from numpy.testing import assert_allclose
 
 from orchestrator.errors import MeasureError
 from orchestrator.io.frame import ParticleFrame
-from orchestrator.measures.density import (
-    container_fill,
-    core_packing_fraction,
-    inset,
-)
+from orchestrator.measures.density import container_fill, core_packing_fraction, inset
 from tests.unit.synthetic import cubic_lattice
 
 RADIUS = 0.002

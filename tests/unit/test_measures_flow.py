@@ -6,8 +6,9 @@ from numpy.testing import assert_allclose
 
 from orchestrator.errors import MeasureError
 from orchestrator.io.frame import ParticleFrame
+from orchestrator.measures.density import particle_masses
 from orchestrator.measures.flow import crossing_time, discharge
-from orchestrator.measures.masses import Box, opening_blocked, particle_masses, tally_regions
+from orchestrator.measures.masses import Box, opening_blocked, tally_regions
 from tests.unit.synthetic_flow import discharge_series
 
 

@@ -2,14 +2,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.checks import final_frame_checks
-from orchestrator.io import ParticleFrame
+from orchestrator.io.frame import ParticleFrame
 from orchestrator.measures.overlap import (
     OVERLAP_WARNING_RATIO,
     max_overlap_ratio,
     overlap_ratios,
     overlap_warning,
 )
+from orchestrator.run.checks import final_frame_checks
 
 
 def lattice(spacing: float, radius: float, n: int = 4) -> ParticleFrame:

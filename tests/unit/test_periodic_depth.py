@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import REGISTRY, get_experiment
-from orchestrator.experiments.rig import wrapped_depth
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import Fidelity, load_workflow
+from orchestrator.experiments.sizing import wrapped_depth
+from orchestrator.inputs.fidelity import Fidelity
+from orchestrator.run.deck import render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 from tests.unit.specs import MATERIAL
 from tests.unit.synthetic_flow import synthetic_outputs_draw_down, synthetic_outputs_shear_box
 

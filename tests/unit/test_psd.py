@@ -6,17 +6,21 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import mean_particle_volume, modelled_spec, render_text, timestep
 from orchestrator.errors import ConfigError
-from orchestrator.psd import (
+from orchestrator.experiments.base import modelled_spec
+from orchestrator.inputs.derived import mean_particle_volume, timestep
+from orchestrator.inputs.fidelity import Fidelity
+from orchestrator.inputs.material import Material
+from orchestrator.inputs.psd import (
     class_counts,
     mass_fractions,
     mean_volume,
     number_fractions,
     scale_sizes,
 )
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import Fidelity, Material, load_workflow
+from orchestrator.run.deck import render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 
 ELASTIC = {"density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}
 #: Radii 1 and 2 mm: a 2 mm particle has 8 times the volume (and mass) of a 1 mm one.

@@ -4,7 +4,7 @@ import re
 import pytest
 
 import orchestrator.stages as stages
-from orchestrator.cli import main
+from orchestrator.cli.commands import main
 from orchestrator.report.html import write_report
 from orchestrator.stages import StageResult, run_stages
 from tests.conftest import REPO

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.rotating_drum import drum_dimensions
 from orchestrator.measures.drum import froude_number
+from orchestrator.run.deck import render_text
 from tests.unit.specs import experiment_spec
 from tests.unit.synthetic import synthetic_outputs_rotating_drum
 

@@ -6,9 +6,9 @@ import random
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from orchestrator.engine import engine_version
-from orchestrator.runspec import build_specs, content_id
-from orchestrator.workflow import load_workflow
+from orchestrator.run.engine import engine_version
+from orchestrator.run.runspec import build_specs, content_id
+from orchestrator.workflow.schema import load_workflow
 from tests.sweep_workflow import workflow_data
 
 leaves = st.one_of(

@@ -7,13 +7,12 @@ import sys
 
 import pytest
 
-from orchestrator.deck import DECK_NAME, FINAL_DUMP
 from orchestrator.errors import RunDirError
 from orchestrator.experiments import get_experiment
-from orchestrator.rundir import INPUTS_NAME, RunDir
-from orchestrator.runner import RESULT_NAME, SPEC_NAME
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.layout import DECK_NAME, FINAL_DUMP, INPUTS_NAME, RUN_RESULT_NAME, SPEC_NAME
+from orchestrator.run.rundir import RunDir
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 from tests.sweep_workflow import workflow_data
 
 
@@ -80,7 +79,7 @@ def test_an_experiment_changed_without_a_new_version_is_caught(tmp_path, spec, m
 
 def test_clearing_results_keeps_exactly_the_inputs(tmp_path, spec):
     run = RunDir.create(tmp_path, spec)
-    (run.path / RESULT_NAME).write_text("{}")
+    (run.path / RUN_RESULT_NAME).write_text("{}")
     (run.path / "log.liggghts").write_text("log")
     (run.path / "post").mkdir()
     (run.path / "post" / "dump1000.liggghts").write_text("frame")
@@ -92,11 +91,11 @@ def test_clearing_results_keeps_exactly_the_inputs(tmp_path, spec):
 @pytest.mark.parametrize(("keep", "left"), [("final", set()), ("all", {"frame.dump", "a.vtk"})])
 def test_only_the_final_frame_is_kept_unless_all_are_asked_for(tmp_path, spec, keep, left):
     run = RunDir.create(tmp_path, spec)
-    for name in (FINAL_DUMP, "frame.dump", "a.vtk", "log.liggghts", RESULT_NAME):
+    for name in (FINAL_DUMP, "frame.dump", "a.vtk", "log.liggghts", RUN_RESULT_NAME):
         (run.path / name).write_text("x" * 10)
     freed = run.prune_dumps(keep)
     names = {p.name for p in run.path.iterdir()} - run.inputs()
-    assert names == {FINAL_DUMP, "log.liggghts", RESULT_NAME} | left
+    assert names == {FINAL_DUMP, "log.liggghts", RUN_RESULT_NAME} | left
     assert freed == (0 if keep == "all" else 20)
     RunDir.open(run.path)
 
@@ -125,9 +124,9 @@ def test_an_engine_left_running_in_the_directory_is_found_and_stopped(tmp_path, 
 
 
 def test_a_worker_runs_the_stored_deck_and_never_renders_again(tmp_path, spec, monkeypatch):
-    import orchestrator.runner as runner
+    import orchestrator.run.pipeline as runner
     from orchestrator.errors import SimulationError
-    from orchestrator.task import run_task
+    from orchestrator.run.worker import run_task
 
     run = RunDir.create(tmp_path, spec)
     assert run.prepared().deck == run.path / DECK_NAME
@@ -149,5 +148,5 @@ def test_a_worker_runs_the_stored_deck_and_never_renders_again(tmp_path, spec, m
         "engine_error",
         "ERROR: stand-in engine",
     )
-    assert json.loads((run.path / RESULT_NAME).read_text())["failure_kind"] == "engine_error"
+    assert json.loads((run.path / RUN_RESULT_NAME).read_text())["failure_kind"] == "engine_error"
     RunDir.open(run.path)  # the inputs are untouched

@@ -7,25 +7,22 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import (
-    clump_insertions,
-    mean_particle_volume,
-    particle_volume_of,
-    render_text,
-    timestep,
-)
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import REGISTRY
-from orchestrator.io.frame import ParticleFrame
-from orchestrator.runspec import build_specs
-from orchestrator.shapes import (
+from orchestrator.experiments.base import with_sphere_masses
+from orchestrator.inputs.derived import mean_particle_volume, particle_volume_of, timestep
+from orchestrator.inputs.fidelity import Fidelity
+from orchestrator.inputs.material import Material
+from orchestrator.inputs.shapes import (
     LIBRARY_CLUMPS,
     clump_geometry,
     library_centers,
     library_clump,
-    with_sphere_masses,
 )
-from orchestrator.workflow import Fidelity, Material, load_workflow
+from orchestrator.io.frame import ParticleFrame
+from orchestrator.run.deck import clump_insertions, render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 
 SPHERE = 4.0 / 3.0 * math.pi
 MATERIAL = {"radius": 0.0025, "density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}

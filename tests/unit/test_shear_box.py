@@ -1,10 +1,10 @@
 import pytest
 from numpy.testing import assert_allclose
 
-from orchestrator.deck import render_text
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.shear_box import layout
+from orchestrator.run.deck import render_text
 from tests.unit.synthetic_flow import rig_spec, synthetic_outputs_shear_box
 
 SHEAR_BOX = get_experiment("shear_box")

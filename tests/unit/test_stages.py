@@ -2,9 +2,9 @@ import pytest
 
 import orchestrator.stages as stages
 from orchestrator.errors import ConfigError
-from orchestrator.runspec import build_specs
+from orchestrator.run.runspec import build_specs
 from orchestrator.stages import StageResult, run_stages, stage_workflow
-from orchestrator.workflow import load_workflow
+from orchestrator.workflow.schema import load_workflow
 from tests.conftest import REPO
 
 STAGED = REPO / "workflows" / "staged_smoke.yaml"

@@ -12,17 +12,17 @@ import threading
 import pandas as pd
 import pytest
 
-from orchestrator import sweep as sweep_module
-from orchestrator.cli import main
+from orchestrator.cli.commands import main
+from orchestrator.sweep import launcher as sweep_module
 from orchestrator.errors import ConfigError, MissingExtraError
-from orchestrator.executors import open_backend
 from orchestrator.experiments import get_experiment
-from orchestrator.ledger import Ledger, LedgerError
-from orchestrator.results import render_results, results_frame, sweep_status
-from orchestrator.runner import RunResult
-from orchestrator.sweep import executor_config, run_sweep
-from orchestrator.task import Outcome
-from orchestrator.workflow import ExecutorConfig, load_workflow
+from orchestrator.run.executors import open_backend
+from orchestrator.run.pipeline import RunResult
+from orchestrator.run.worker import Outcome
+from orchestrator.sweep.launcher import executor_config, run_sweep
+from orchestrator.sweep.ledger import Ledger, LedgerError
+from orchestrator.sweep.results import render_results, results_frame, sweep_status
+from orchestrator.workflow.schema import ExecutorConfig, load_workflow
 from tests.sweep_workflow import workflow_data, write_workflow
 
 

@@ -4,12 +4,14 @@ What LIGGGHTS does past the guard is measured in bench/timestep.py (bench/README
 
 import pytest
 
-from orchestrator import sweep as sweep_module
-from orchestrator.deck import DECK_NAME, rayleigh_time, render
+from orchestrator.sweep import launcher as sweep_module
 from orchestrator.errors import ConfigError
-from orchestrator.fidelity import run_ladder
-from orchestrator.runspec import build_specs
-from orchestrator.workflow import load_workflow
+from orchestrator.fidelity.ladder import run_ladder
+from orchestrator.inputs.derived import rayleigh_time
+from orchestrator.layout import DECK_NAME
+from orchestrator.run.deck import render
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.schema import load_workflow
 from tests.unit.test_fidelity import CostTask, data
 
 FRACTIONS = [(0.1, False), (0.2, False), (0.35, False), (0.5, True), (1.0, True), (2.0, True)]

@@ -19,7 +19,8 @@ import numpy as np
 from orchestrator.seeds import rng
 
 if TYPE_CHECKING:
-    from orchestrator.workflow import DesignConfig, Range
+    from orchestrator.inputs.parameters import Range
+    from orchestrator.workflow.schema import DesignConfig
 
 log = logging.getLogger(__name__)
 

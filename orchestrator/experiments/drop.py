@@ -17,9 +17,9 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
-from orchestrator.deck import GRAVITY, Scene, steps
-from orchestrator.experiments.base import Experiment, Geometry, free_fall_time
-from orchestrator.io import read_series
+from orchestrator.experiments.base import Experiment, Geometry, Scene, free_fall_time, steps
+from orchestrator.inputs.derived import GRAVITY
+from orchestrator.io.series import read_series
 from orchestrator.measures.restitution import rebound
 
 SERIES_FILE = "impact.txt"

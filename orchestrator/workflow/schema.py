@@ -13,292 +13,22 @@ import typing
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
 import yaml
 from pydantic import (
     BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
     field_validator,
-    model_serializer,
     model_validator,
 )
 
 from orchestrator.errors import ConfigError
-from orchestrator.params import PARAMETERS
-from orchestrator.shapes import (
-    DEFAULT_OVERLAP,
-    LIBRARY_CLUMPS,
-    Clump,
-    clump_geometry,
-    disconnected_sphere,
-    library_clump,
-)
-
-#: LIGGGHTS' Hertz model refuses softer particles.
-MIN_YOUNGS_MODULUS = 5.0e6
-
-
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class EngineConfig(Strict):
-    executable: str = "liggghts"
-    mpi_ranks: int = Field(1, ge=1)
-    mpirun: str = "mpirun"
-    timeout_s: float = Field(600.0, gt=0)
-
-
-def _omit_at_default(model: BaseModel, data: Any, names: tuple[str, ...]) -> Any:
-    """``data`` without the fields ``names`` that hold their default value.
-
-    Fields added to a model after runs were hashed are dropped from its dump while they
-    are at their default, so the run ids (and spec.json) of existing workflows stay.
-    """
-    if isinstance(data, dict):
-        for name in names:
-            if name in data and getattr(model, name) == type(model).model_fields[name].default:
-                del data[name]
-    return data
-
-
-class SizeClass(Strict):
-    radius: float = Field(gt=0, description="m; a clump's sphere radius (see Material)")
-    fraction: float = Field(gt=0, le=1, description="mass or number fraction (size_basis)")
-
-
-class ClumpSphere(Strict):
-    """One sphere of a user clump, in units of the size class's radius."""
-
-    center: tuple[float, float, float]
-    radius: float = Field(gt=0)
-
-
-#: Material fields added after the first run ids were issued (omitted at their defaults).
-MATERIAL_SHAPE_FIELDS = ("shape", "overlap", "clump_spheres", "size_basis")
-
-
-class Material(Strict):
-    """Particle properties; SI units (m, kg/m3, Pa).
-
-    ``shape`` is ``sphere`` (default) or a rigid multi-sphere clump (chapter §1.5.1):
-    ``pair``, ``tri_pyramid`` (three spheres, §1.5.1.3) or ``tetra``, built of equal
-    spheres of the size class's radius whose neighbours overlap by ``overlap`` of a
-    diameter (default 0.5), or ``custom`` with ``clump_spheres`` (centres and radii in
-    units of the size class's radius). ``size_basis`` says whether the
-    ``size_distribution`` fractions are mass (default) or number fractions.
-    """
-
-    radius: float | None = Field(None, gt=0)
-    size_distribution: list[SizeClass] | None = Field(None, min_length=1)
-    density: float = Field(gt=0)
-    youngs_modulus: float = Field(ge=MIN_YOUNGS_MODULUS)
-    poisson_ratio: float = Field(gt=0, lt=0.5)
-    shape: Literal["sphere", "pair", "tri_pyramid", "tetra", "custom"] = "sphere"
-    overlap: float | None = Field(
-        None, ge=0, le=0.9, description="library clumps: neighbour overlap / diameter"
-    )
-    clump_spheres: list[ClumpSphere] | None = Field(None, min_length=2)
-    size_basis: Literal["mass", "number"] = "mass"
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return _omit_at_default(self, handler(self), MATERIAL_SHAPE_FIELDS)
-
-    @model_validator(mode="after")
-    def _one_size(self) -> Material:
-        if (self.radius is None) == (self.size_distribution is None):
-            raise ValueError(
-                "give exactly one of radius or size_distribution, got "
-                f"radius={self.radius}, size_distribution={self.size_distribution}"
-            )
-        if self.size_distribution is not None:
-            total = sum(c.fraction for c in self.size_distribution)
-            if abs(total - 1.0) > 1e-6:
-                raise ValueError(f"size_distribution fractions must sum to 1, got {total:g}")
-        if self.size_basis != "mass" and self.size_distribution is None:
-            raise ConfigError(
-                f"size_basis: only a size_distribution has fractions to interpret, got "
-                f"size_basis={self.size_basis!r} with radius={self.radius:g}; remove it or "
-                "give a size_distribution",
-                field="size_basis",
-            )
-        self._check_shape()
-        return self
-
-    def _check_shape(self) -> None:
-        if self.overlap is not None and self.shape not in LIBRARY_CLUMPS:
-            raise ConfigError(
-                f"overlap: only the library clumps ({', '.join(LIBRARY_CLUMPS)}) take an "
-                f"overlap, got overlap={self.overlap:g} with shape={self.shape!r}",
-                field="overlap",
-            )
-        if (self.shape == "custom") != (self.clump_spheres is not None):
-            raise ConfigError(
-                "clump_spheres: shape custom needs clump_spheres (a list of {center: "
-                "[x, y, z], radius: r} in units of the size class's radius) and no other "
-                f"shape takes them, got shape={self.shape!r} with "
-                f"{'no ' if self.clump_spheres is None else ''}clump_spheres",
-                field="clump_spheres",
-            )
-        if self.clump_spheres is not None:
-            centers = np.array([s.center for s in self.clump_spheres], dtype=float)
-            radii = np.array([s.radius for s in self.clump_spheres])
-            loose = disconnected_sphere(centers, radii)
-            if loose is not None:
-                raise ConfigError(
-                    f"clump_spheres[{loose}]: the sphere at "
-                    f"{list(self.clump_spheres[loose].center)} touches "
-                    "no sphere joined to the first; a clump is one connected rigid body",
-                    field=f"clump_spheres[{loose}]",
-                )
-
-    @property
-    def is_clump(self) -> bool:
-        return self.shape != "sphere"
-
-    @property
-    def clump(self) -> Clump | None:
-        """The clump of unit size (None for spheres); scale it by a size class's radius."""
-        if self.shape == "sphere":
-            return None
-        if self.shape == "custom":
-            spheres = self.clump_spheres or []
-            return clump_geometry(
-                tuple(tuple(s.center) for s in spheres), tuple(s.radius for s in spheres)
-            )
-        return library_clump(self.shape, DEFAULT_OVERLAP if self.overlap is None else self.overlap)
-
-    @property
-    def size_classes(self) -> list[SizeClass]:
-        if self.size_distribution is not None:
-            return list(self.size_distribution)
-        return [SizeClass(radius=self.radius, fraction=1.0)]
-
-    @property
-    def min_radius(self) -> float:
-        """The smallest sphere (of a clump, its smallest sphere): it sets the time step."""
-        smallest = min(c.radius for c in self.size_classes)
-        return smallest if self.clump is None else smallest * float(min(self.clump.radii))
-
-    @property
-    def max_radius(self) -> float:
-        """Half the extent of the largest particle (a clump's bounding radius).
-
-        Rig clearances and the particles-across rule (chapter §1.5.2) use it.
-        """
-        largest = max(c.radius for c in self.size_classes)
-        return largest if self.clump is None else largest * self.clump.bounding_radius
-
-    @property
-    def mean_radius(self) -> float:
-        """Mass-fraction weighted mean radius."""
-        return sum(c.radius * c.fraction for c in self.size_classes)
-
-
-class Contact(Strict):
-    """Contact law and its coefficients, particle-particle and particle-wall."""
-
-    normal_model: Literal["hertz"] = "hertz"
-    rolling_model: Literal["epsd2", "cdt", "epsd", "epsd3"] = "epsd2"
-    sliding_friction: float = Field(0.5, ge=0)
-    rolling_friction: float = Field(0.3, ge=0)
-    restitution: float = Field(0.5, gt=0, le=1)
-    wall_sliding_friction: float = Field(0.5, ge=0)
-    wall_rolling_friction: float = Field(0.3, ge=0)
-    wall_restitution: float | None = Field(None, gt=0, le=1, description="default: restitution")
-    rolling_viscous_damping: float = Field(0.3, ge=0, description="epsd and epsd3 only")
-    rolling_stiffness: float = Field(2.25, gt=0, description="epsd3 prefactor")
-    cohesion_model: Literal["none", "sjkr"] = Field(
-        "none", description="sjkr: simplified JKR, particle-particle only"
-    )
-    cohesion_energy_density: float = Field(0.0, ge=0, description="J/m3, sjkr only")
-
-    @property
-    def wall_restitution_value(self) -> float:
-        return self.restitution if self.wall_restitution is None else self.wall_restitution
-
-
-#: The fields each particle scaling method takes (besides ``method``).
-SCALE_FIELDS = {"exact": ("factor",), "coarse_graining": ("factor",), "scalping": ("cut_radius",)}
-
-
-class ParticleScale(Strict):
-    """Scaling of the size distribution to afford a scene (chapter §1.5.2).
-
-    ``exact``: every radius times ``factor``, a geometrically similar scene (the rig
-    grows with the particles, the count stays). ``coarse_graining``: every radius times
-    ``factor`` with the density kept while the rig stays, so the count falls as
-    ``factor**-3``. ``scalping``: the size classes below ``cut_radius`` (m) are removed
-    and the lost mass fraction is reported; the rig stays.
-    """
-
-    method: Literal["exact", "scalping", "coarse_graining"]
-    factor: float | None = Field(None, gt=0, description="exact, coarse_graining")
-    cut_radius: float | None = Field(None, gt=0, description="m, scalping")
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return _omit_at_default(self, handler(self), ("factor", "cut_radius"))
-
-    @model_validator(mode="after")
-    def _fields_of_method(self) -> ParticleScale:
-        allowed = SCALE_FIELDS[self.method]
-        for name in sorted(self.model_fields_set - {"method"}):
-            if name not in allowed and getattr(self, name) is not None:
-                raise ConfigError(
-                    f"{name}: not used by {self.method} scaling, got {name}="
-                    f"{getattr(self, name)!r}; it takes: {', '.join(allowed)}",
-                    field=name,
-                )
-        for name in allowed:
-            if getattr(self, name) is None:
-                raise ConfigError(
-                    f"{name}: {self.method} scaling needs {name} "
-                    f"({ParticleScale.model_fields[name].description}, > 0)",
-                    field=name,
-                )
-        return self
-
-
-#: Fidelity fields added after the first run ids were issued (omitted at their defaults).
-FIDELITY_LATER_FIELDS = ("particle_scale", "periodic_depth")
-
-
-class Fidelity(Strict):
-    """How much of the scene is modelled; each knob trades accuracy for time."""
-
-    timestep_fraction: float = Field(0.2, gt=0, description="of the Rayleigh time")
-    max_timestep_fraction: float = Field(0.35, gt=0, description="refused above this")
-    settle_velocity: float = Field(0.005, gt=0, description="m/s, RMS translational")
-    settle_check_interval_s: float = Field(0.05, gt=0)
-    settle_max_time_s: float = Field(5.0, gt=0)
-    thermo_interval_s: float = Field(0.05, gt=0)
-    particle_scale: ParticleScale | None = None
-    periodic_depth: bool = Field(
-        False,
-        description="plane tests (draw_down, shear_box): true models the depth (y) as a "
-        "periodic slice of an endless rig, geometry.depth deep (boundary f p f, no front "
-        "and back walls), so the angles carry no wall friction; false (default) models a "
-        "slab between frictional front and back walls. Other experiments refuse true",
-    )
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return _omit_at_default(self, handler(self), FIDELITY_LATER_FIELDS)
-
-
-class Range(Strict):
-    low: float
-    high: float
-
-    @model_validator(mode="after")
-    def _ordered(self) -> Range:
-        if not self.low < self.high:
-            raise ValueError(f"low < high must hold, got low={self.low:g}, high={self.high:g}")
-        return self
+from orchestrator.inputs.base import Strict
+from orchestrator.inputs.contact import Contact
+from orchestrator.inputs.engine import EngineConfig
+from orchestrator.inputs.fidelity import Fidelity
+from orchestrator.inputs.material import Material
+from orchestrator.inputs.parameters import PARAMETERS, Range, with_values
 
 
 class Target(Strict):
@@ -763,8 +493,8 @@ class Workflow(Strict):
     def _check_ladder(self, ladder: FidelityLadderConfig) -> None:
         """The ladder's experiment exists, its tolerances name measures, and every rung's
         overrides give a valid workflow."""
-        from orchestrator.checks import GENERIC_MEASURES
         from orchestrator.experiments import get_experiment
+        from orchestrator.run.checks import GENERIC_MEASURES
 
         if ladder.experiment is not None:
             try:
@@ -920,23 +650,8 @@ class Workflow(Strict):
 
     def with_values(self, values: dict[str, float]) -> Workflow:
         """A copy with parameter values applied (``{"rolling_friction": 0.2}``)."""
-        data = self.model_dump(exclude_none=True)
-        for name, value in values.items():
-            info = PARAMETERS.get(name)
-            if info is None:
-                raise ConfigError(
-                    f"unknown parameter {name!r}; known: {', '.join(PARAMETERS)}", field=name
-                )
-            data[info.section][name] = value
-        section_models = {"material": Material, "contact": Contact}
-        for section, model in section_models.items():
-            _validate_nested(model, data[section], section)
-        return self.model_copy(
-            update={
-                "material": Material(**data["material"]),
-                "contact": Contact(**data["contact"]),
-            }
-        )
+        material, contact = with_values(self.material, self.contact, values)
+        return self.model_copy(update={"material": material, "contact": contact})
 
 
 # --- loading -------------------------------------------------------------------------

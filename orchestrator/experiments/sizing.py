@@ -15,11 +15,14 @@ from pathlib import Path
 import numpy as np
 from pydantic import Field
 
-from orchestrator.deck import FINAL_DUMP, GRAVITY, mean_particle_volume
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Geometry, particles_across_warning
 from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
-from orchestrator.io import ParticleFrame, read_dump, read_series
+from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.io.dump import read_dump
+from orchestrator.io.frame import ParticleFrame
+from orchestrator.io.series import read_series
+from orchestrator.layout import FINAL_DUMP
 
 SERIES_FILE = "series.txt"
 #: What a deck that deletes particles writes at its end: the deleted count and mass.

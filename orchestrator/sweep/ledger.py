@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import Error
+from orchestrator.layout import LEDGER_NAME
 
-LEDGER_NAME = "ledger.sqlite"
 SCHEMA_VERSION = 1
 STATUSES = ("pending", "running", "complete", "failed", "interrupted")
 

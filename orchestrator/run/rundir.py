@@ -24,21 +24,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from orchestrator.deck import DECK_NAME, FINAL_DUMP, RenderedDeck, render
-from orchestrator.engine import LOG_NAME, STDERR_NAME, STDOUT_NAME
 from orchestrator.errors import RunDirError
-from orchestrator.runner import RESULT_NAME, SPEC_NAME
-from orchestrator.runspec import content_id
+from orchestrator.layout import (
+    DECK_NAME,
+    FINAL_DUMP,
+    INPUTS_NAME,
+    LOG_NAME,
+    RENDER_NAME,
+    RUN_RESULT_NAME,
+    SPEC_NAME,
+    STDERR_NAME,
+    STDOUT_NAME,
+)
+from orchestrator.run.deck import RenderedDeck, render
+from orchestrator.run.runspec import content_id
 
 if TYPE_CHECKING:
-    from orchestrator.runspec import RunSpec
+    from orchestrator.run.runspec import RunSpec
 
 log = logging.getLogger(__name__)
 
-RUNS_DIR = "runs"
-INPUTS_NAME = "inputs.json"
 #: What rendering found besides the files: the time step and the scene's warnings.
-RENDER_NAME = "render.json"
 #: Frames of particle data; all but the final frame go unless ``keep_dumps: all``.
 DUMP_SUFFIXES = (".dump", ".vtk", ".vtu", ".vtp", ".liggghts")
 
@@ -146,7 +152,7 @@ class RunDir:
 
     def result(self) -> dict[str, Any] | None:
         try:
-            return json.loads((self.path / RESULT_NAME).read_text())
+            return json.loads((self.path / RUN_RESULT_NAME).read_text())
         except (FileNotFoundError, json.JSONDecodeError):
             return None
 
@@ -165,7 +171,7 @@ class RunDir:
         """Delete every dump frame but the final one (``keep_dumps: final``); bytes freed."""
         if keep_dumps == "all":
             return 0
-        keep = self.inputs() | {FINAL_DUMP, LOG_NAME, STDOUT_NAME, STDERR_NAME, RESULT_NAME}
+        keep = self.inputs() | {FINAL_DUMP, LOG_NAME, STDOUT_NAME, STDERR_NAME, RUN_RESULT_NAME}
         freed = 0
         for file in self.path.rglob("*"):
             if file.is_file() and file.name not in keep and _is_dump(file):

@@ -244,7 +244,7 @@ def sweep(workflow, overrides, workers, executor_kind, scheduler, out, retry_fai
 
     Exits 1 when a run failed, 130 when stopped (Ctrl-C or SIGTERM; rerun to resume).
     """
-    from orchestrator.sweep import run_sweep
+    from orchestrator.sweep.launcher import run_sweep
 
     update, close = _sweep_bar()
     try:
@@ -274,7 +274,7 @@ def sweep(workflow, overrides, workers, executor_kind, scheduler, out, retry_fai
 @format_opt
 def status(out: Path, fmt: str) -> None:
     """Counts of OUT's runs by status, and the failures with their reasons."""
-    from orchestrator.results import sweep_status
+    from orchestrator.sweep.results import sweep_status
 
     data = sweep_status(out)
     click.echo(json.dumps(data, indent=2) if fmt == "json" else _status_text(data))
@@ -293,7 +293,7 @@ def status(out: Path, fmt: str) -> None:
 @click.option("--output", type=click.Path(dir_okay=False, path_type=Path), default=None)
 def results(out: Path, fmt: str, aggregate: bool, output: Path | None) -> None:
     """The runs of OUT as a table, one row per run (or per parameter set, --aggregate)."""
-    from orchestrator.results import render_results, results_frame
+    from orchestrator.sweep.results import render_results, results_frame
 
     rendered = render_results(results_frame(out, aggregate=aggregate), fmt, output)
     click.echo(str(rendered), nl=isinstance(rendered, Path) or not str(rendered).endswith("\n"))
@@ -315,7 +315,7 @@ def calibrate(workflow, overrides, workers, executor_kind, scheduler, out, keep_
     Writes OUT/calibration/ (or OUT/stages/<name>/) with calibration.json and figures;
     exits 1 when a stage stopped the procedure, 130 when stopped by a signal.
     """
-    from orchestrator.campaign import calibrate_workflow
+    from orchestrator.calibrate.loop import calibrate_workflow
 
     update, close = _rounds_bar()
     try:
@@ -367,7 +367,7 @@ def _show_stages(staged, fmt: str) -> None:
 @format_opt
 def analyse(out: Path, fmt: str) -> None:
     """Redo the calibration analysis of OUT from its ledger, running nothing."""
-    from orchestrator.campaign import analyse as run_analysis
+    from orchestrator.calibrate.loop import analyse as run_analysis
 
     _show_calibration(run_analysis(out), fmt)
 
@@ -388,7 +388,7 @@ state_opt = click.option(
 @click.option("--result", "show_result", is_flag=True, help="Print the result instead.")
 def ask(workflow, overrides, state, count, show_result) -> None:
     """Print the next parameter sets to run as JSON (for batch scripts); [] when done."""
-    from orchestrator.campaign import ask_batch, state_result
+    from orchestrator.calibrate.loop import ask_batch, state_result
 
     if show_result:
         click.echo(json.dumps(state_result(workflow, list(overrides), state).to_json(), indent=2))
@@ -405,7 +405,7 @@ def ask(workflow, overrides, state, count, show_result) -> None:
 @click.option("--failed", default=None, metavar="KIND", help="The run failed (e.g. unstable).")
 def tell(workflow, overrides, state, params, measures, failed) -> None:
     """Record what one parameter set measured (or how it failed) in the state file."""
-    from orchestrator.campaign import tell_batch
+    from orchestrator.calibrate.loop import tell_batch
 
     def parsed(name, text):
         try:
@@ -455,7 +455,7 @@ def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt
     Writes OUT/fidelity/<experiment>/ (fidelity.csv, fidelity.json, charts); exits 130
     when stopped (rerun to resume: finished runs are cached in OUT's ledger).
     """
-    from orchestrator.fidelity import apply_recommendation, run_ladder
+    from orchestrator.fidelity.ladder import apply_recommendation, run_ladder
 
     update, close = _rounds_bar()
     try:

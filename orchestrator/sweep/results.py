@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from orchestrator.errors import ConfigError
-from orchestrator.ledger import Ledger
+from orchestrator.sweep.ledger import Ledger
 
 if TYPE_CHECKING:
     import pandas as pd

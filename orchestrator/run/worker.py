@@ -15,14 +15,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from orchestrator.engine import engine_version
 from orchestrator.errors import ConfigError, Error, ReadError, RunDirError
-from orchestrator.rundir import RunDir
-from orchestrator.runner import RunResult, execute, unfinished_result, write_result
-from orchestrator.runspec import RunSpec
+from orchestrator.run.engine import engine_version
+from orchestrator.run.pipeline import RunResult, execute, unfinished_result, write_result
+from orchestrator.run.rundir import RunDir
+from orchestrator.run.runspec import RunSpec
 
 if TYPE_CHECKING:
-    from orchestrator.executors import StopFlag
+    from orchestrator.run.executors import StopFlag
 
 log = logging.getLogger(__name__)
 

@@ -12,13 +12,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from orchestrator.deck import FINAL_DUMP
 from orchestrator.errors import ReadError
-from orchestrator.io import read_dump
+from orchestrator.io.dump import read_dump
+from orchestrator.layout import FINAL_DUMP
 from orchestrator.measures.overlap import max_overlap_ratio, overlap_warning
 
 if TYPE_CHECKING:
-    from orchestrator.runspec import RunSpec
+    from orchestrator.run.runspec import RunSpec
 
 log = logging.getLogger(__name__)
 

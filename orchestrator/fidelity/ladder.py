@@ -60,13 +60,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
-from orchestrator.checks import GENERIC_MEASURES
-from orchestrator.engine import LOG_NAME
 from orchestrator.errors import ConfigError, ReadError
 from orchestrator.experiments import get_experiment
 from orchestrator.io.enginelog import read_particle_steps
+from orchestrator.layout import FIDELITY_DIR, FIDELITY_SUMMARY, FIDELITY_TABLE, LOG_NAME
 from orchestrator.measures.overlap import OVERLAP_WARNING_RATIO
-from orchestrator.workflow import (
+from orchestrator.run.checks import GENERIC_MEASURES
+from orchestrator.workflow.schema import (
     FidelityLadderConfig,
     Workflow,
     apply_override,
@@ -77,13 +77,10 @@ from orchestrator.workflow import (
 if TYPE_CHECKING:
     import pandas as pd
 
-    from orchestrator.sweep import Progress
+    from orchestrator.sweep.launcher import Progress
 
 log = logging.getLogger(__name__)
 
-REPORT_DIR = "fidelity"
-TABLE_NAME = "fidelity.csv"
-SUMMARY_NAME = "fidelity.json"
 #: Sections a rung's workflow does not need: it runs one experiment at given values.
 DROPPED_SECTIONS = ("design", "calibration", "stages", "fidelity_ladder")
 
@@ -139,7 +136,7 @@ class LadderReport:
 
     @property
     def report_dir(self) -> Path:
-        return self.out_dir / REPORT_DIR / self.experiment
+        return self.out_dir / FIDELITY_DIR / self.experiment
 
     @property
     def recommended_overrides(self) -> dict[str, Any]:
@@ -431,7 +428,7 @@ def run_ladder(
 ) -> LadderReport:
     """Run every rung of the workflow's ladder with ``seeds`` seeds into ``out``'s ledger
     (runs already there are not run again), summarise, recommend, write the report."""
-    from orchestrator.sweep import plan, run_sweep
+    from orchestrator.sweep.launcher import plan, run_sweep
 
     base = load_workflow(source, overrides)
     label = choose_experiment(base, experiment)
@@ -971,11 +968,11 @@ def measure_combination(
 
 def write_report(report: LadderReport) -> list[Path]:
     """The CSV table, the JSON summary and the charts, under OUT/fidelity/<experiment>/."""
-    from orchestrator.report.fidelity_plots import plot_measure_vs_knob, plot_runtime_deviation
+    from orchestrator.fidelity.plots import plot_measure_vs_knob, plot_runtime_deviation
 
     directory = report.report_dir
     directory.mkdir(parents=True, exist_ok=True)
-    files = [directory / TABLE_NAME]
+    files = [directory / FIDELITY_TABLE]
     report.table.to_csv(files[0], index=False)
     floats = [m for m in report.judged if report.kinds.get(m) == "float"]
     generic = [m for m in GENERIC_MEASURES if f"{m}_mean" in report.table]
@@ -1005,8 +1002,8 @@ def write_report(report: LadderReport) -> list[Path]:
                 knob=knob_label(group["overrides"], knob),
             )
         )
-    report.files = [*files, directory / SUMMARY_NAME]
-    (directory / SUMMARY_NAME).write_text(json.dumps(report.to_json(), indent=2))
+    report.files = [*files, directory / FIDELITY_SUMMARY]
+    (directory / FIDELITY_SUMMARY).write_text(json.dumps(report.to_json(), indent=2))
     return report.files
 
 

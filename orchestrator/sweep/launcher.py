@@ -25,19 +25,19 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from orchestrator.design import parameter_sets, repeat_seeds
 from orchestrator.errors import ConfigError
-from orchestrator.executors import open_backend
-from orchestrator.ledger import STATUSES, Finished, Ledger, LedgerError, NewRun
-from orchestrator.results import failure_summary
-from orchestrator.rundir import RUNS_DIR, RunDir
-from orchestrator.runspec import RunSpec, build_specs
-from orchestrator.task import Outcome, run_task
-from orchestrator.workflow import ExecutorConfig, Workflow, config_error, load_workflow
+from orchestrator.layout import LOCK_NAME, RUNS_DIR
+from orchestrator.run.executors import open_backend
+from orchestrator.run.rundir import RunDir
+from orchestrator.run.runspec import RunSpec, build_specs
+from orchestrator.run.worker import Outcome, run_task
+from orchestrator.sweep.design import parameter_sets, repeat_seeds
+from orchestrator.sweep.ledger import STATUSES, Finished, Ledger, LedgerError, NewRun
+from orchestrator.sweep.results import failure_summary
+from orchestrator.workflow.schema import ExecutorConfig, Workflow, config_error, load_workflow
 
 log = logging.getLogger(__name__)
 
-LOCK_NAME = ".sweep.lock"
 POLL_S = 0.5
 #: How long to wait for running engines to stop after a stop request.
 STOP_GRACE_S = 60.0

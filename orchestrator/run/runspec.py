@@ -9,7 +9,11 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from orchestrator.workflow import Contact, EngineConfig, Fidelity, Material, Workflow
+from orchestrator.inputs.contact import Contact
+from orchestrator.inputs.engine import EngineConfig
+from orchestrator.inputs.fidelity import Fidelity
+from orchestrator.inputs.material import Material
+from orchestrator.workflow.schema import Workflow
 
 
 @dataclass(frozen=True)
@@ -25,7 +29,7 @@ class RunSpec:
     seed: int
     engine: EngineConfig
     values: dict[str, float] = field(default_factory=dict)
-    #: ``orchestrator.engine.engine_version``; build_specs fills it in.
+    #: ``orchestrator.run.engine.engine_version``; build_specs fills it in.
     engine_version: str = "unknown"
 
     def canonical(self) -> dict[str, Any]:
@@ -64,9 +68,9 @@ def build_specs(
     seed: int | None = None,
 ) -> list[RunSpec]:
     """One RunSpec per selected experiment at the workflow's values plus ``values``."""
-    from orchestrator.deck import template_sha256
-    from orchestrator.engine import engine_version
     from orchestrator.experiments import get_experiment
+    from orchestrator.run.deck import template_sha256
+    from orchestrator.run.engine import engine_version
 
     values = dict(values or {})
     resolved = workflow.with_values(values) if values else workflow

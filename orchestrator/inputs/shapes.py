@@ -13,7 +13,6 @@ particles-across rule; the engine computes the mass and inertia it integrates wi
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cache
@@ -178,32 +177,3 @@ def clump_sphere_masses(masses: np.ndarray, radii: np.ndarray, material) -> np.n
     size_class = np.argmin(np.abs(np.log(ratio)), axis=1)
     unit_radius_cubes = np.sum(clump.radii**3)
     return masses * radii**3 / (class_radii[size_class] ** 3 * unit_radius_cubes)
-
-
-def with_sphere_masses(outputs, material):
-    """``outputs`` of an experiment's ``read`` with every frame's clump masses shared out.
-
-    Frames may sit inside dataclasses, dicts, lists or tuples; anything else is kept.
-    Spheres (not clumps) and frames without masses pass unchanged.
-    """
-    from orchestrator.io.frame import ParticleFrame
-
-    if material.clump is None:
-        return outputs
-    if isinstance(outputs, ParticleFrame):
-        if outputs.masses is None or not len(outputs):
-            return outputs
-        masses = clump_sphere_masses(outputs.masses, outputs.radii, material)
-        return dataclasses.replace(outputs, masses=masses)
-    if dataclasses.is_dataclass(outputs) and not isinstance(outputs, type):
-        changes = {
-            f.name: with_sphere_masses(getattr(outputs, f.name), material)
-            for f in dataclasses.fields(outputs)
-            if f.init
-        }
-        return dataclasses.replace(outputs, **changes)
-    if isinstance(outputs, dict):
-        return {key: with_sphere_masses(value, material) for key, value in outputs.items()}
-    if isinstance(outputs, list | tuple):
-        return type(outputs)(with_sphere_masses(value, material) for value in outputs)
-    return outputs

@@ -20,21 +20,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from orchestrator.calibrate import GSMC, Factorial, Space
 from orchestrator.calibrate.base import FLOW_MEASURE, Calibrator, Result
-from orchestrator.design import repeat_seeds
+from orchestrator.calibrate.factorial import Factorial
+from orchestrator.calibrate.gsmc import GSMC
+from orchestrator.calibrate.space import Space
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
-from orchestrator.ledger import Ledger
-from orchestrator.runspec import build_specs
-from orchestrator.sweep import executor_config, run_sweep
-from orchestrator.workflow import Target, Workflow, load_workflow
+from orchestrator.layout import CALIBRATION_DIR, CALIBRATION_RESULT_NAME, WORKFLOW_COPY
+from orchestrator.run.runspec import build_specs
+from orchestrator.sweep.design import repeat_seeds
+from orchestrator.sweep.launcher import executor_config, run_sweep
+from orchestrator.sweep.ledger import Ledger
+from orchestrator.workflow.schema import Target, Workflow, load_workflow
 
 log = logging.getLogger(__name__)
 
-CALIBRATION_DIR = "calibration"
-WORKFLOW_COPY = "workflow.json"
-RESULT_NAME = "calibration.json"
 
 #: points -> {run_id: ledger row}, for the runs of those points (or None: cannot evaluate)
 Evaluate = Callable[[list[dict[str, float]]], dict[str, dict] | None]
@@ -342,8 +342,8 @@ def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
             for o in calibrator.observations
         ],
     }
-    (target / RESULT_NAME).write_text(json.dumps(payload, indent=2, default=float))
-    files.append(target / RESULT_NAME)
+    (target / CALIBRATION_RESULT_NAME).write_text(json.dumps(payload, indent=2, default=float))
+    files.append(target / CALIBRATION_RESULT_NAME)
     return calibration
 
 

@@ -20,98 +20,24 @@ import tempfile
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
 from orchestrator.errors import SimulationError
-from orchestrator.workflow import EngineConfig
+from orchestrator.inputs.engine import EngineConfig
+from orchestrator.io.enginelog import LogSummary, parse_log
+from orchestrator.layout import LOG_NAME, STDERR_NAME, STDOUT_NAME
 
 log = logging.getLogger(__name__)
 
-LOG_NAME = "log.liggghts"
-STDOUT_NAME = "engine.stdout"
-STDERR_NAME = "engine.stderr"
 INSTALL_HINT = "install it with: apt-get update && apt-get install -y liggghts"
 POLL_S = 0.25
 TAIL_LINES = 30
 
 Progress = Callable[[float, str], None]
 
-_LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
-_INSERTED = re.compile(r"inserted (\d+) particle templates")
-_MARKER = re.compile(r"^(DEMCAL_[A-Z_]+)\s*(.*)$")
 _BANNER = re.compile(r"^LIGGGHTS \(Version ([^,)]+)")
-
-
-@dataclass
-class LogSummary:
-    """What a LIGGGHTS log says, parsed once."""
-
-    columns: list[str] = field(default_factory=list)
-    thermo: list[list[float]] = field(default_factory=list)
-    loop_time_s: float = 0.0
-    steps: int = 0
-    inserted: int = 0
-    errors: list[str] = field(default_factory=list)
-    markers: list[tuple[str, str]] = field(default_factory=list)
-    underfilled: bool = False
-    phase: str = ""
-
-    def column(self, name: str) -> list[float]:
-        if name not in self.columns:
-            return []
-        k = self.columns.index(name)
-        return [row[k] for row in self.thermo]
-
-    @property
-    def atoms(self) -> int | None:
-        values = self.column("Atoms")
-        return int(values[-1]) if values else None
-
-    @property
-    def sim_time(self) -> float:
-        values = self.column("simtime")
-        return values[-1] if values else 0.0
-
-    def has(self, marker: str) -> bool:
-        return any(m == marker for m, _ in self.markers)
-
-    def marker_text(self, marker: str) -> list[str]:
-        return [text for m, text in self.markers if m == marker]
-
-
-def parse_log(text: str, columns: list[str] | None = None) -> LogSummary:
-    """Parse a log, or a later part of one whose thermo ``columns`` were already seen."""
-    summary = LogSummary(columns=list(columns or []))
-    for raw in text.splitlines():
-        line = raw.strip()
-        if not line:
-            continue
-        head = line.split()
-        if head[0] == "Step" and len(head) > 1:
-            summary.columns = head
-            continue
-        if summary.columns and head[0].isdigit() and len(head) == len(summary.columns):
-            try:
-                summary.thermo.append([float(v) for v in head])
-                continue
-            except ValueError:
-                pass
-        if line.startswith("ERROR"):
-            summary.errors.append(line)
-        elif (m := _LOOP.match(line)) is not None:
-            summary.loop_time_s += float(m.group(1))
-            summary.steps += int(m.group(3))
-        elif (m := _MARKER.match(line)) is not None:
-            summary.markers.append((m.group(1), m.group(2)))
-            if m.group(1) == "DEMCAL_PHASE":
-                summary.phase = m.group(2)
-        elif "Less insertions than requested" in line:
-            summary.underfilled = True
-        elif (m := _INSERTED.search(line)) is not None and line.startswith("INFO"):
-            summary.inserted += int(m.group(1))
-    return summary
 
 
 @dataclass(frozen=True)

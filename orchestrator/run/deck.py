@@ -2,31 +2,30 @@
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import jinja2
-from pydantic import ValidationError
 
 from orchestrator.errors import ConfigError
-from orchestrator.params import PARAMETERS
-from orchestrator.psd import RIG_KEEPING_METHODS, mean_volume, scale_sizes
+from orchestrator.experiments.base import Scene, modelled_spec, steps
+from orchestrator.inputs.derived import GRAVITY, particle_volume_of, timestep
+from orchestrator.inputs.parameters import PARAMETERS
+from orchestrator.inputs.psd import scale_sizes
+from orchestrator.layout import DECK_NAME, FINAL_DUMP
 from orchestrator.seeds import engine_seeds
 
 if TYPE_CHECKING:
-    from orchestrator.runspec import RunSpec
-    from orchestrator.workflow import Contact, Fidelity, Material
+    from orchestrator.inputs.contact import Contact
+    from orchestrator.inputs.material import Material
+    from orchestrator.run.runspec import RunSpec
 
-GRAVITY = 9.81
-DECK_NAME = "deck.in"
-FINAL_DUMP = "final.dump"
 
 #: Atom types: particles are type 1, every wall is type 2 (its own friction, restitution).
 PARTICLE_TYPE = 1
@@ -40,7 +39,7 @@ SPHERE_STEPS_PER_S = 3.5e6
 
 def templates_dir() -> Path:
     override = os.environ.get("DEMCAL_TEMPLATES")
-    return Path(override) if override else Path(__file__).resolve().parents[1] / "templates"
+    return Path(override) if override else Path(__file__).resolve().parents[2] / "templates"
 
 
 @cache
@@ -61,55 +60,6 @@ def template_sha256(name: str) -> str:
     for file in (name, "macros.j2"):
         digest.update((templates_dir() / file).read_bytes())
     return digest.hexdigest()
-
-
-def rayleigh_time(radius: float, density: float, youngs_modulus: float, poisson: float) -> float:
-    """Rayleigh time of a sphere, ``pi r sqrt(rho/G) / (0.1631 nu + 0.8766)``, in s."""
-    shear_modulus = youngs_modulus / (2.0 * (1.0 + poisson))
-    return math.pi * radius * math.sqrt(density / shear_modulus) / (0.1631 * poisson + 0.8766)
-
-
-def timestep(material: Material, fidelity: Fidelity) -> float:
-    """The time step as a fraction of the smallest particle's Rayleigh time.
-
-    A fraction above ``max_timestep_fraction`` is refused: LIGGGHTS then silently loses
-    particles and still exits 0 (DESIGN.md, engine facts).
-    """
-    if fidelity.timestep_fraction > fidelity.max_timestep_fraction:
-        raise ConfigError(
-            f"fidelity.timestep_fraction: {fidelity.timestep_fraction:g} of the Rayleigh time "
-            f"exceeds the safe maximum {fidelity.max_timestep_fraction:g} "
-            "(fidelity.max_timestep_fraction); choose a smaller fraction",
-            field="fidelity.timestep_fraction",
-        )
-    t_r = rayleigh_time(
-        material.min_radius, material.density, material.youngs_modulus, material.poisson_ratio
-    )
-    return fidelity.timestep_fraction * t_r
-
-
-def particle_volume(radius: float) -> float:
-    return 4.0 / 3.0 * math.pi * radius**3
-
-
-def particle_volume_of(material: Material, radius: float) -> float:
-    """Solid volume of one particle of ``material``'s shape in the size class ``radius``.
-
-    A sphere's volume, or the volume of the union of a clump's spheres (overlaps once).
-    """
-    clump = material.clump
-    return particle_volume(radius) if clump is None else clump.volume * radius**3
-
-
-def mean_particle_volume(material: Material) -> float:
-    """Mean solid volume per particle (sphere or clump) of the size distribution."""
-    classes = material.size_classes
-    volumes = [particle_volume_of(material, c.radius) for c in classes]
-    return mean_volume(volumes, [c.fraction for c in classes], material.size_basis)
-
-
-def steps(duration_s: float, dt: float) -> int:
-    return max(1, math.ceil(duration_s / dt))
 
 
 def pair_matrix(particle_particle: float, particle_wall: float) -> list[float]:
@@ -146,72 +96,12 @@ def contact_context(material: Material, contact: Contact) -> dict[str, Any]:
     }
 
 
-@dataclass
-class Scene:
-    """What an experiment adds to a deck: template variables, files, warnings."""
-
-    variables: dict[str, Any]
-    files: dict[str, str] = field(default_factory=dict)
-    warnings: list[str] = field(default_factory=list)
-
-
 @dataclass(frozen=True)
 class RenderedDeck:
     run_dir: Path
     deck: Path
     timestep: float
     warnings: list[str]
-
-
-def scaled_material(material: Material, scale) -> Material:
-    """``material`` with ``fidelity.particle_scale`` applied to its size classes."""
-    classes = material.size_classes
-    sizes = scale_sizes(
-        [c.radius for c in classes],
-        [c.fraction for c in classes],
-        [particle_volume_of(material, c.radius) for c in classes],
-        material.size_basis,
-        scale.method,
-        scale.factor,
-        scale.cut_radius,
-    )
-    if material.size_distribution is None:
-        sizing = {"radius": sizes.radii[0]}
-    else:
-        pairs = zip(sizes.radii, sizes.fractions, strict=True)
-        sizing = {"size_distribution": [{"radius": r, "fraction": f} for r, f in pairs]}
-    kept = material.model_dump(exclude={"radius", "size_distribution"})
-    return type(material).model_validate({**kept, **sizing})
-
-
-def modelled_spec(spec: RunSpec) -> RunSpec:
-    """``spec`` as its deck models it: ``fidelity.particle_scale`` applied (chapter §1.5.2).
-
-    The material's sizes are scaled; for the methods that keep the rig (scalping, coarse
-    graining) a ``geometry.particles`` count is rescaled so the same solid volume fills
-    it. Without a particle scale the spec is returned as it is.
-    """
-    scale = spec.fidelity.particle_scale
-    if scale is None:
-        return spec
-    material = scaled_material(spec.material, scale)
-    geometry = spec.geometry
-    count = getattr(geometry, "particles", None)
-    if scale.method in RIG_KEEPING_METHODS and isinstance(count, int):
-        ratio = mean_particle_volume(spec.material) / mean_particle_volume(material)
-        scaled_count = max(1, round(count * ratio))
-        try:
-            geometry = type(geometry).model_validate(
-                {**geometry.model_dump(), "particles": scaled_count}
-            )
-        except ValidationError as exc:
-            raise ConfigError(
-                f"geometry.particles: {scale.method} keeps the rig, so its {count} particles "
-                f"become {scaled_count}, which the experiment refuses "
-                f"({exc.errors()[0]['msg']}); give more particles or a smaller factor",
-                field="geometry.particles",
-            ) from None
-    return dataclasses.replace(spec, material=material, geometry=geometry)
 
 
 def scale_note(spec: RunSpec, modelled: RunSpec, scene: Scene, dt: float) -> str:

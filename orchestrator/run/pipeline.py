@@ -13,17 +13,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from orchestrator.checks import final_frame_checks
-from orchestrator.deck import RenderedDeck, render
-from orchestrator.engine import Progress, run_engine
 from orchestrator.errors import Error, SimulationError
 from orchestrator.experiments import get_experiment
-from orchestrator.runspec import RunSpec
+from orchestrator.layout import RUN_RESULT_NAME, SPEC_NAME
+from orchestrator.run.checks import final_frame_checks
+from orchestrator.run.deck import RenderedDeck, render
+from orchestrator.run.engine import Progress, run_engine
+from orchestrator.run.runspec import RunSpec
 
 log = logging.getLogger(__name__)
-
-RESULT_NAME = "result.json"
-SPEC_NAME = "spec.json"
 
 
 @dataclass
@@ -63,7 +61,7 @@ class RunResult:
 
 def contact_parameters(spec: RunSpec) -> dict[str, float]:
     """The calibratable values the run used (all of them, not only the free ones)."""
-    from orchestrator.params import PARAMETERS
+    from orchestrator.inputs.parameters import PARAMETERS
 
     values = {}
     for name, info in PARAMETERS.items():
@@ -137,4 +135,4 @@ def execute(
 
 def write_result(run_dir: Path, result: RunResult) -> None:
     """``result.json``: what the run measured or how it failed."""
-    (run_dir / RESULT_NAME).write_text(json.dumps(result.to_json(), indent=2, default=float))
+    (run_dir / RUN_RESULT_NAME).write_text(json.dumps(result.to_json(), indent=2, default=float))

@@ -1,0 +1,65 @@
+"""The output folder's layout: every file and folder name demcal writes, spelled once.
+
+An output folder (``--out``, or ``output.dir`` of the workflow) holds::
+
+    ledger.sqlite            the run store (one row per run)
+    .sweep.lock              held while a sweep or run writes to the folder
+    runs/<run id>/           one folder per run, named by the hash of its inputs
+        inputs.json spec.json render.json deck.in *.stl   immutable inputs
+        log.liggghts engine.stdout engine.stderr final.dump result.json   outputs
+    calibration/             calibration.json workflow.json calibration.png ...
+    stages/<stage>/stage.json and stages.json   the staged procedure
+    fidelity/                fidelity.csv fidelity.json and charts
+    report.html summary.md summary.json
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+LEDGER_NAME = "ledger.sqlite"
+LOCK_NAME = ".sweep.lock"
+
+RUNS_DIR = "runs"
+INPUTS_NAME = "inputs.json"
+SPEC_NAME = "spec.json"
+RENDER_NAME = "render.json"
+DECK_NAME = "deck.in"
+LOG_NAME = "log.liggghts"
+STDOUT_NAME = "engine.stdout"
+STDERR_NAME = "engine.stderr"
+FINAL_DUMP = "final.dump"
+RUN_RESULT_NAME = "result.json"
+SIDE_VIEW_NAME = "final.png"
+
+CALIBRATION_DIR = "calibration"
+CALIBRATION_RESULT_NAME = "calibration.json"
+WORKFLOW_COPY = "workflow.json"
+
+STAGES_DIR = "stages"
+STAGE_FILE = "stage.json"
+STAGES_SUMMARY = "stages.json"
+
+FIDELITY_DIR = "fidelity"
+FIDELITY_TABLE = "fidelity.csv"
+FIDELITY_SUMMARY = "fidelity.json"
+
+REPORT_NAME = "report.html"
+SUMMARY_MD = "summary.md"
+SUMMARY_JSON = "summary.json"
+
+
+def runs_dir(out_dir: Path) -> Path:
+    return Path(out_dir) / RUNS_DIR
+
+
+def run_dir(out_dir: Path, run_id: str) -> Path:
+    return runs_dir(out_dir) / run_id
+
+
+def ledger_path(out_dir: Path) -> Path:
+    return Path(out_dir) / LEDGER_NAME
+
+
+def calibration_dir(out_dir: Path) -> Path:
+    return Path(out_dir) / CALIBRATION_DIR
