@@ -12,7 +12,6 @@ import pytest
 import yaml
 
 from orchestrator.cli.commands import main
-from orchestrator.sweep import launcher as sweep_module
 from orchestrator.errors import ConfigError
 from orchestrator.fidelity.ladder import (
     Rung,
@@ -26,6 +25,7 @@ from orchestrator.fidelity.ladder import (
 )
 from orchestrator.run.pipeline import RunResult
 from orchestrator.run.worker import Outcome
+from orchestrator.sweep import launcher as sweep_module
 from orchestrator.workflow.schema import FidelityLadderConfig, load_workflow
 from tests.sweep_workflow import workflow_data
 

@@ -13,12 +13,12 @@ import pandas as pd
 import pytest
 
 from orchestrator.cli.commands import main
-from orchestrator.sweep import launcher as sweep_module
 from orchestrator.errors import ConfigError, MissingExtraError
 from orchestrator.experiments import get_experiment
 from orchestrator.run.executors import open_backend
 from orchestrator.run.pipeline import RunResult
 from orchestrator.run.worker import Outcome
+from orchestrator.sweep import launcher as sweep_module
 from orchestrator.sweep.launcher import executor_config, run_sweep
 from orchestrator.sweep.ledger import Ledger, LedgerError
 from orchestrator.sweep.results import render_results, results_frame, sweep_status

@@ -4,13 +4,13 @@ What LIGGGHTS does past the guard is measured in bench/timestep.py (bench/README
 
 import pytest
 
-from orchestrator.sweep import launcher as sweep_module
 from orchestrator.errors import ConfigError
 from orchestrator.fidelity.ladder import run_ladder
 from orchestrator.inputs.derived import rayleigh_time
 from orchestrator.layout import DECK_NAME
 from orchestrator.run.deck import render
 from orchestrator.run.runspec import build_specs
+from orchestrator.sweep import launcher as sweep_module
 from orchestrator.workflow.schema import load_workflow
 from tests.unit.test_fidelity import CostTask, data
 
