@@ -1,18 +1,43 @@
-"""The Python API behind the CLI commands: check, render and run a workflow."""
+"""The Python API: one function per ``demcal`` command, returning typed results.
+
+The command line parses arguments, calls one of these and formats what it returns;
+notebooks and scripts call them directly. Every engine run goes through the sweep
+(run directory + ledger), so a run made by one command is found by every other.
+"""
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
+import pandas as pd
+
+from orchestrator.calibrate import statefile
+from orchestrator.calibrate.base import Result
+from orchestrator.calibrate.density import DensitySolution, calibrate_density
+from orchestrator.calibrate.loop import Calibration
+from orchestrator.calibrate.loop import analyse as analyse_ledger
+from orchestrator.calibrate.loop import calibrate as calibrate_once
 from orchestrator.calibrate.objective import compare
+from orchestrator.fidelity.ladder import LadderReport, apply_recommendation, run_ladder
+from orchestrator.io import read_dump
+from orchestrator.layout import FINAL_DUMP, SIDE_VIEW_NAME
+from orchestrator.measures.image_aor import image_angle_of_repose, load_image
+from orchestrator.report.calibration_plots import calibration_figures
+from orchestrator.report.html import write_report
+from orchestrator.report.views import plot_side_view
 from orchestrator.run.deck import render, render_text
-from orchestrator.run.pipeline import RunResult, execute
+from orchestrator.run.pipeline import RunResult
+from orchestrator.run.rundir import RunDir
 from orchestrator.run.runspec import build_specs
+from orchestrator.stages import StagedCalibration, run_stages
+from orchestrator.sweep.launcher import Progress, SweepReport, run_sweep
+from orchestrator.sweep.results import results_frame, sweep_status
 from orchestrator.workflow.schema import Workflow, load_workflow
 
-#: make(label) -> (update(sim_time, phase), close())
-ProgressFactory = Callable[[str], tuple[Callable[[float, str], None], Callable[[], None]]]
+OnProgress = Callable[[Progress], None]
 
 
 def check_workflow(source, overrides: list[str] | None = None) -> tuple[Workflow, list[str]]:
@@ -26,6 +51,7 @@ def check_workflow(source, overrides: list[str] | None = None) -> tuple[Workflow
 
 
 def render_decks(source, overrides, experiments, out: Path) -> list[Path]:
+    """Write the deck (and rig files) of every selected experiment to ``out/<label>/``."""
     workflow = load_workflow(source, overrides)
     return [
         render(spec, Path(out) / spec.label).deck
@@ -38,30 +64,162 @@ def run_once(
     overrides: list[str] | None = None,
     experiments: list[str] | None = None,
     out: Path | None = None,
-    progress: ProgressFactory | None = None,
+    on_progress: OnProgress | None = None,
+    handle_signals: bool = False,
 ) -> list[RunResult]:
-    """Run each selected experiment once; failures come back as failed results."""
+    """Run each selected experiment once at the workflow's values, through the sweep.
+
+    Failures come back as failed results; each result carries the comparison of its
+    measures with the experiment's targets.
+    """
     workflow = load_workflow(source, overrides)
-    base = Path(out) if out is not None else workflow.output_dir
+    out_dir = Path(out) if out is not None else workflow.output_dir
+    report = run_sweep(
+        workflow,
+        out=out_dir,
+        points=[{}],
+        repeats=1,
+        experiments=experiments or None,
+        workers=1,
+        on_progress=on_progress,
+        handle_signals=handle_signals,
+    )
     results = []
-    for spec in build_specs(workflow, experiments=experiments or None):
-        update, close = progress(spec.label) if progress else (None, lambda: None)
-        try:
-            result = execute(spec, base / "runs" / spec.run_id, on_progress=update)
-        finally:
-            close()
-        targets = workflow.experiment(spec.label).targets
+    for row in report.rows:
+        stored = RunDir(out_dir / row["run_dir"]).result()
+        result = RunResult(**stored) if stored else _unrecorded(row, out_dir)
+        targets = workflow.experiment(result.label).targets
         result.targets = {c.measure: c.to_json() for c in compare(result.measures, targets)}
         results.append(result)
     return results
 
 
+def _unrecorded(row: dict[str, Any], out_dir: Path) -> RunResult:
+    """The result of a run the ledger knows but whose folder holds none (refused, killed)."""
+    return RunResult(
+        run_id=row["id"],
+        experiment=row["experiment"],
+        label=row["label"],
+        parameters=row["parameters"],
+        seed=row["seed"],
+        status="complete" if row["status"] == "complete" else "failed",
+        measures=row["measures"] or {},
+        failure_kind=row["failure_kind"],
+        failure_reason=row["failure_reason"],
+        run_dir=str(out_dir / row["run_dir"]),
+    )
+
+
 def view_run(run_dir: Path, out: Path | None = None) -> Path:
     """Side and top view of a run's final frame, as PNG (default RUN_DIR/final.png)."""
-    from orchestrator.io.dump import read_dump
-    from orchestrator.layout import FINAL_DUMP
-    from orchestrator.report.views import plot_side_view
-
     run_dir = Path(run_dir)
     frame = read_dump(run_dir / FINAL_DUMP)
-    return plot_side_view(frame, out or run_dir / "final.png", title=run_dir.name[:12])
+    return plot_side_view(frame, out or run_dir / SIDE_VIEW_NAME, title=run_dir.name[:12])
+
+
+def sweep(source, overrides: list[str] | None = None, **options) -> SweepReport:
+    """Run (or resume) the workflow's design; options as ``sweep.launcher.run_sweep``."""
+    return run_sweep(source, overrides, **options)
+
+
+def status(out: Path) -> dict[str, Any]:
+    """Run counts by status in ``out``'s ledger, and the failures with their reasons."""
+    return sweep_status(out)
+
+
+def results(out: Path, *, aggregate: bool = False) -> pd.DataFrame:
+    """The runs of ``out`` as a DataFrame, one row per run (or per parameter set)."""
+    return results_frame(out, aggregate=aggregate)
+
+
+def calibrate(
+    source, overrides: list[str] | None = None, *, keep_going: bool = False, **options
+) -> Calibration | StagedCalibration:
+    """The staged procedure when the workflow has ``stages``, else one calibration, with
+    its figures; options as ``calibrate.loop.calibrate`` (out, executor, workers, ...)."""
+    workflow = load_workflow(source, overrides)
+    if workflow.stages:
+        return run_stages(workflow, keep_going=keep_going, **options)
+    return calibrate_once(workflow, figures=calibration_figures, **options)
+
+
+def analyse(out: Path) -> Calibration:
+    """Redo a calibration's analysis and figures from its ledger, running nothing."""
+    return analyse_ledger(out, figures=calibration_figures)
+
+
+def report(out: Path) -> list[Path]:
+    """Write ``out``'s report.html (self-contained) and summary.md/.json."""
+    return write_report(out)
+
+
+def density(
+    source,
+    overrides: list[str] | None = None,
+    experiment: str | None = None,
+    out: Path | None = None,
+    *,
+    max_runs: int = 4,
+) -> DensitySolution:
+    """The particle density that gives the workflow's target bulk density."""
+    return calibrate_density(source, overrides, experiment, out, max_runs=max_runs)
+
+
+def fidelity(
+    source,
+    experiment: str | None = None,
+    *,
+    overrides: list[str] | None = None,
+    seeds: int | None = None,
+    out: Path | None = None,
+    workers: int | None = 1,
+    stop: threading.Event | None = None,
+    on_progress: OnProgress | None = None,
+    handle_signals: bool = False,
+    apply_to: Path | None = None,
+) -> LadderReport:
+    """Run the fidelity ladder of one experiment; with ``apply_to``, also write a copy of
+    the workflow with the recommended fidelity there (unless the ladder was stopped)."""
+    ladder = run_ladder(
+        source,
+        experiment,
+        overrides=overrides,
+        seeds=seeds,
+        out=out,
+        workers=workers,
+        stop=stop,
+        on_progress=on_progress,
+        handle_signals=handle_signals,
+    )
+    if apply_to is not None and not ladder.stopped:
+        apply_recommendation(source, ladder, apply_to, overrides)
+    return ladder
+
+
+def measure_photo(
+    image: Path, px_per_m: float | None = None, roi: tuple[int, int, int, int] | None = None
+) -> dict[str, float | None]:
+    """Angle of repose of the heap in a side-view photo, by the simulations' algorithm."""
+    return image_angle_of_repose(load_image(image), px_per_m=px_per_m, roi=roi).as_measures()
+
+
+def ask(source, overrides: list[str] | None, state: Path, n: int | None = None) -> list[dict]:
+    """The next parameter sets to run, given everything told into ``state`` so far."""
+    return statefile.ask_batch(source, overrides, state, n)
+
+
+def tell(
+    source,
+    overrides: list[str] | None,
+    state: Path,
+    params: dict[str, float],
+    measures: dict[str, Any] | None = None,
+    failed: str | None = None,
+) -> int:
+    """Record one parameter set's measures (or its failure kind) in ``state``."""
+    return statefile.tell_batch(source, overrides, state, params, measures, failed)
+
+
+def state_result(source, overrides: list[str] | None, state: Path) -> Result:
+    """The calibration result of everything told into ``state``."""
+    return statefile.state_result(source, overrides, state)

@@ -17,10 +17,14 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from orchestrator.calibrate.density import calibrate_density
+from orchestrator.calibrate.loop import calibrate
 from orchestrator.calibrate.objective import compare
 from orchestrator.errors import ConfigError
 from orchestrator.layout import STAGE_FILE, STAGES_DIR, STAGES_SUMMARY, WORKFLOW_COPY
-from orchestrator.run.runspec import content_id
+from orchestrator.report.calibration_plots import calibration_figures
+from orchestrator.run.runspec import build_specs, content_id
+from orchestrator.sweep.launcher import run_sweep
 from orchestrator.workflow.schema import StageConfig, Workflow, load_workflow
 
 log = logging.getLogger(__name__)
@@ -166,8 +170,6 @@ def _finished(stage_dir: Path, stamp: str) -> StageResult | None:
 
 
 def _density(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
-    from orchestrator.calibrate.density import calibrate_density
-
     (label,) = stage.experiments[:1]
     solution = calibrate_density(sub, experiment=label, out=stage_dir, max_runs=stage.max_runs)
     return StageResult(
@@ -186,12 +188,8 @@ def _density(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
 
 def _measure_once(sub: Workflow, stage_dir: Path, options) -> dict[str, dict]:
     """Run each experiment of ``sub`` once at its values; label -> ledger row."""
-    from orchestrator.sweep.launcher import run_sweep
-
     report = run_sweep(sub, out=stage_dir, points=[{}], repeats=1, **options)
     by_id = {row["id"]: row for row in report.rows}
-    from orchestrator.run.runspec import build_specs
-
     return {spec.label: by_id.get(spec.run_id, {}) for spec in build_specs(sub)}
 
 
@@ -234,9 +232,7 @@ def _direct(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
 
 
 def _calibrate(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
-    from orchestrator.calibrate.loop import calibrate
-
-    calibration = calibrate(sub, out=stage_dir, **options)
+    calibration = calibrate(sub, out=stage_dir, figures=calibration_figures, **options)
     result = calibration.result
     return StageResult(
         stage.name,

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import ConfigError, SimulationError
+from orchestrator.sweep.launcher import run_sweep
 from orchestrator.workflow.schema import Workflow, load_workflow
 
 log = logging.getLogger(__name__)
@@ -77,6 +78,54 @@ def next_density(density: float, bulk_density: float, target: float) -> float:
     return density * target / bulk_density
 
 
+class DensitySolver:
+    """The fixed-point density iteration as an ask/tell calibrator: ``ask`` proposes the
+    next density (the same until told), ``tell`` records what its bulk-density run gave.
+    Done when the last bulk density is inside ``target +- error`` or after ``max_runs``.
+    """
+
+    def __init__(
+        self,
+        start: float,
+        target: float,
+        error: float,
+        *,
+        max_runs: int = 4,
+        bounds: tuple[float, float] | None = None,
+    ):
+        if max_runs < 1:
+            raise ConfigError(f"--max-runs must be at least 1, got {max_runs}", field="max_runs")
+        self.solution = DensitySolution(target=target, error=error)
+        self.max_runs = max_runs
+        self.bounds = bounds
+        self._next = start
+
+    @property
+    def done(self) -> bool:
+        return self.solution.converged or len(self.solution.runs) >= self.max_runs
+
+    def ask(self) -> list[dict[str, float]]:
+        return [] if self.done else [{"density": self._next}]
+
+    def tell(self, run: DensityRun) -> None:
+        self.solution.runs.append(run)
+        log.info("density %.6g -> bulk density %.6g", run.density, run.bulk_density)
+        if self.solution.converged:
+            return
+        density = next_density(run.density, run.bulk_density, self.solution.target)
+        if self.bounds is not None:
+            clipped = min(max(density, self.bounds[0]), self.bounds[1])
+            if clipped != density:
+                log.warning(
+                    "density %.6g is outside parameters.density [%g, %g]; using %.6g",
+                    density,
+                    *self.bounds,
+                    clipped,
+                )
+            density = clipped
+        self._next = density
+
+
 def solve_density(
     measure: Callable[[float], DensityRun],
     start: float,
@@ -87,28 +136,10 @@ def solve_density(
     bounds: tuple[float, float] | None = None,
 ) -> DensitySolution:
     """Iterate ``measure(density)`` with fixed-point steps until inside ``target +- error``."""
-    if max_runs < 1:
-        raise ConfigError(f"--max-runs must be at least 1, got {max_runs}", field="max_runs")
-    solution = DensitySolution(target=target, error=error)
-    density = start
-    for _ in range(max_runs):
-        run = measure(density)
-        solution.runs.append(run)
-        log.info("density %.6g -> bulk density %.6g", run.density, run.bulk_density)
-        if solution.converged:
-            break
-        density = next_density(run.density, run.bulk_density, target)
-        if bounds is not None:
-            clipped = min(max(density, bounds[0]), bounds[1])
-            if clipped != density:
-                log.warning(
-                    "density %.6g is outside parameters.density [%g, %g]; using %.6g",
-                    density,
-                    *bounds,
-                    clipped,
-                )
-            density = clipped
-    return solution
+    solver = DensitySolver(start, target, error, max_runs=max_runs, bounds=bounds)
+    while points := solver.ask():
+        solver.tell(measure(points[0]["density"]))
+    return solver.solution
 
 
 def calibrate_density(
@@ -122,12 +153,10 @@ def calibrate_density(
     """Find the particle density at which the workflow's bulk-density test meets its target.
 
     ``experiment`` names the bulk_density experiment (default: the only one with a
-    ``bulk_density_kg_m3`` target). Runs go to ``out`` (default: the workflow's output)
-    under ``runs/<run id>``; a failed run raises SimulationError.
+    ``bulk_density_kg_m3`` target). Runs go through the sweep into ``out`` (default: the
+    workflow's output), so they are in its ledger and cached; a failed run raises
+    SimulationError.
     """
-    from orchestrator.run.pipeline import execute
-    from orchestrator.run.runspec import build_specs
-
     workflow = load_workflow(source, overrides)
     config = _density_experiment(workflow, experiment)
     target = config.targets[MEASURE]
@@ -135,19 +164,21 @@ def calibrate_density(
     bounds = workflow.parameters.get("density")
 
     def measure(density: float) -> DensityRun:
-        spec = build_specs(workflow, values={"density": density}, experiments=[config.label])[0]
-        result = execute(spec, base / "runs" / spec.run_id)
-        if result.status != "complete":
+        report = run_sweep(
+            workflow, out=base, points=[{"density": density}], experiments=[config.label]
+        )
+        (row,) = report.rows
+        if row["status"] != "complete":
             raise SimulationError(
-                result.failure_kind or "engine_error",
-                f"bulk-density run at density {density:g} failed: {result.failure_reason}",
-                run_dir=result.run_dir,
+                row["failure_kind"] or "engine_error",
+                f"bulk-density run at density {density:g} failed: {row['failure_reason']}",
+                run_dir=str(base / row["run_dir"]),
             )
         return DensityRun(
             density=density,
-            bulk_density=float(result.measures[MEASURE]),
-            packing_fraction=float(result.measures["packing_fraction"]),
-            run_id=result.run_id,
+            bulk_density=float(row["measures"][MEASURE]),
+            packing_fraction=float(row["measures"]["packing_fraction"]),
+            run_id=row["id"],
         )
 
     return solve_density(

@@ -38,6 +38,9 @@ log = logging.getLogger(__name__)
 
 #: points -> {run_id: ledger row}, for the runs of those points (or None: cannot evaluate)
 Evaluate = Callable[[list[dict[str, float]]], dict[str, dict] | None]
+#: (calibrator, result, folder, measure units) -> the figure files written; the report
+#: floor supplies it, so this loop draws nothing itself
+Figures = Callable[[Calibrator, Result, Path, dict[str, str]], list[Path]]
 
 
 @dataclass
@@ -148,10 +151,6 @@ def _point_runs(workflow: Workflow, point: dict[str, float], repeats: int):
     return out
 
 
-def _row_key(label: str, seed: int, params: dict[str, float]) -> tuple:
-    return (label, int(seed), tuple(sorted((k, float(v)) for k, v in params.items())))
-
-
 def tell_rows(
     calibrator: Calibrator,
     workflow: Workflow,
@@ -161,19 +160,18 @@ def tell_rows(
 ) -> int:
     """Tell the calibrator what the runs of ``points`` gave; returns how many were told.
 
-    Rows are matched by experiment, seed and parameter values: the sweep that ran them
-    planned their ids itself (a template edited meanwhile would change a recomputed id).
+    Each point's runs are found by their run ids, planned the way the sweep plans them
+    (``build_specs`` of the point, experiment and repeat seed): one seed of a point is
+    told once every experiment's run of that seed has finished.
     """
     keys = measure_keys(workflow)
-    indexed = {_row_key(r["label"], r["seed"], r["parameters"]): r for r in rows.values()}
     told = 0
     for point in points:
         by_seed: dict[int, list[tuple[str, dict]]] = {}
-        for config in workflow.experiments:
-            for k, seed in enumerate(repeat_seeds(config.seed, repeats)):
-                row = indexed.get(_row_key(config.label, seed, point))
-                if row is not None:
-                    by_seed.setdefault(k, []).append((config.label, row))
+        for k, label, run_id in _point_runs(workflow, point, repeats):
+            row = rows.get(run_id)
+            if row is not None:
+                by_seed.setdefault(k, []).append((label, row))
         for group in by_seed.values():
             if len(group) < len(workflow.experiments):
                 continue
@@ -237,8 +235,9 @@ def calibrate(
     stop: threading.Event | None = None,
     on_progress=None,
     handle_signals: bool = False,
+    figures: Figures | None = None,
 ) -> Calibration:
-    """Run the workflow's calibration to its end (or resume it) and write its report."""
+    """Run the workflow's calibration to its end (or resume it) and write its result."""
     start = time.monotonic()
     workflow = load_workflow(source, overrides)
     out_dir = Path(out) if out is not None else workflow.output_dir
@@ -266,20 +265,10 @@ def calibrate(
         return {row["id"]: row for row in report.rows}
 
     finished = drive(calibrator, workflow, evaluate, repeats, stop)
-    return _report(calibrator, workflow, out_dir, start, stopped=not finished)
+    return _report(calibrator, workflow, out_dir, start, not finished, figures)
 
 
-def calibrate_workflow(source, overrides=None, *, keep_going: bool = False, **options):
-    """The staged procedure when the workflow has ``stages``, else one calibration."""
-    workflow = load_workflow(source, overrides)
-    if workflow.stages:
-        from orchestrator.stages import run_stages
-
-        return run_stages(workflow, keep_going=keep_going, **options)
-    return calibrate(workflow, **options)
-
-
-def analyse(out_dir: Path) -> Calibration:
+def analyse(out_dir: Path, figures: Figures | None = None) -> Calibration:
     """Redo the analysis of a calibration from its ledger, running nothing."""
     start = time.monotonic()
     out_dir = Path(out_dir)
@@ -307,7 +296,7 @@ def analyse(out_dir: Path) -> Calibration:
             "(the templates or experiment code may have changed since); run demcal "
             "calibrate again"
         )
-    return _report(calibrator, workflow, out_dir, start, stopped=not finished)
+    return _report(calibrator, workflow, out_dir, start, not finished, figures)
 
 
 def _save_workflow(workflow: Workflow, out_dir: Path) -> None:
@@ -317,9 +306,7 @@ def _save_workflow(workflow: Workflow, out_dir: Path) -> None:
     (target / WORKFLOW_COPY).write_text(json.dumps(data, indent=2))
 
 
-def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
-    from orchestrator.report.calibration_plots import plot_calibration, plot_convergence
-
+def _report(calibrator, workflow, out_dir, start, stopped, figures) -> Calibration:
     target = out_dir / CALIBRATION_DIR
     target.mkdir(parents=True, exist_ok=True)
     result = calibrator.result()
@@ -329,8 +316,7 @@ def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
         key: get_experiment(workflow.experiment(label).kind).measures[measure]
         for (label, measure), key in measure_keys(workflow).items()
     }
-    files = plot_calibration(calibrator, result, target, units=units)
-    files += plot_convergence(calibrator, target)
+    files = figures(calibrator, result, target, units) if figures is not None else []
     calibration = Calibration(
         result, calibrator, out_dir, files, time.monotonic() - start, stopped=stopped
     )
@@ -345,44 +331,3 @@ def _report(calibrator, workflow, out_dir, start, stopped) -> Calibration:
     (target / CALIBRATION_RESULT_NAME).write_text(json.dumps(payload, indent=2, default=float))
     files.append(target / CALIBRATION_RESULT_NAME)
     return calibration
-
-
-# --- ask/tell through a state file, for batch scripts on clusters ------------------------
-
-
-def _state_calibrator(source, overrides, state: Path) -> tuple[Calibrator, dict]:
-    workflow = load_workflow(source, overrides)
-    calibrator = make_calibrator(workflow)
-    data = json.loads(state.read_text()) if state.exists() else {"observations": []}
-    if isinstance(calibrator, Factorial):
-        calibrator.ask()
-    for obs in data["observations"]:
-        calibrator.tell(obs["parameters"], obs.get("measures"), failed=obs.get("failed"))
-    return calibrator, data
-
-
-def ask_batch(source, overrides, state: Path, n: int | None = None) -> list[dict[str, float]]:
-    """The next parameter sets to run, given everything told into ``state`` so far."""
-    calibrator, _ = _state_calibrator(source, overrides, Path(state))
-    if isinstance(calibrator, Factorial):
-        told = {tuple(o.params.values()) for o in calibrator.observations}
-        todo = [p for p in calibrator.grid if tuple(p.values()) not in told]
-        return todo[:n] if n else todo
-    return calibrator.ask(n)
-
-
-def tell_batch(
-    source, overrides, state: Path, params: dict, measures: dict | None, failed: str | None
-) -> int:
-    """Record one result in ``state`` (validated by the calibrator); returns the count."""
-    state = Path(state)
-    calibrator, data = _state_calibrator(source, overrides, state)
-    calibrator.tell(params, measures, failed=failed)
-    data["observations"].append({"parameters": params, "measures": measures, "failed": failed})
-    state.write_text(json.dumps(data, indent=2))
-    return len(data["observations"])
-
-
-def state_result(source, overrides, state: Path) -> Result:
-    calibrator, _ = _state_calibrator(source, overrides, Path(state))
-    return calibrator.result()

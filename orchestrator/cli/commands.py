@@ -84,9 +84,18 @@ def run(workflow: Path, overrides, experiments, out: Path | None, fmt: str) -> N
     """Run each experiment of WORKFLOW once at the given values and print its measures."""
     from orchestrator.api import run_once
 
-    results = run_once(
-        workflow, list(overrides), list(experiments), out, progress=_progress_factory()
-    )
+    update, close = _sweep_bar()
+    try:
+        results = run_once(
+            workflow,
+            list(overrides),
+            list(experiments),
+            out,
+            on_progress=update,
+            handle_signals=True,
+        )
+    finally:
+        close()
     if fmt == "json":
         click.echo(json.dumps([r.summary() for r in results], indent=2))
     else:
@@ -119,9 +128,9 @@ def view(run_dir: Path, out: Path | None) -> None:
 @format_opt
 def density(workflow: Path, overrides, experiment, out, max_runs: int, fmt: str) -> None:
     """Find the particle density that gives WORKFLOW's target bulk density."""
-    from orchestrator.calibrate.density import calibrate_density
+    from orchestrator.api import density as solve
 
-    solution = calibrate_density(workflow, list(overrides), experiment, out, max_runs=max_runs)
+    solution = solve(workflow, list(overrides), experiment, out, max_runs=max_runs)
     click.echo(json.dumps(solution.to_json(), indent=2) if fmt == "json" else solution.describe())
     if not solution.converged:
         raise SystemExit(1)
@@ -315,11 +324,11 @@ def calibrate(workflow, overrides, workers, executor_kind, scheduler, out, keep_
     Writes OUT/calibration/ (or OUT/stages/<name>/) with calibration.json and figures;
     exits 1 when a stage stopped the procedure, 130 when stopped by a signal.
     """
-    from orchestrator.calibrate.loop import calibrate_workflow
+    from orchestrator.api import calibrate as run_calibration
 
     update, close = _rounds_bar()
     try:
-        outcome = calibrate_workflow(
+        outcome = run_calibration(
             workflow,
             list(overrides),
             out=out,
@@ -367,7 +376,7 @@ def _show_stages(staged, fmt: str) -> None:
 @format_opt
 def analyse(out: Path, fmt: str) -> None:
     """Redo the calibration analysis of OUT from its ledger, running nothing."""
-    from orchestrator.calibrate.loop import analyse as run_analysis
+    from orchestrator.api import analyse as run_analysis
 
     _show_calibration(run_analysis(out), fmt)
 
@@ -388,7 +397,8 @@ state_opt = click.option(
 @click.option("--result", "show_result", is_flag=True, help="Print the result instead.")
 def ask(workflow, overrides, state, count, show_result) -> None:
     """Print the next parameter sets to run as JSON (for batch scripts); [] when done."""
-    from orchestrator.calibrate.loop import ask_batch, state_result
+    from orchestrator.api import ask as ask_batch
+    from orchestrator.api import state_result
 
     if show_result:
         click.echo(json.dumps(state_result(workflow, list(overrides), state).to_json(), indent=2))
@@ -405,7 +415,7 @@ def ask(workflow, overrides, state, count, show_result) -> None:
 @click.option("--failed", default=None, metavar="KIND", help="The run failed (e.g. unstable).")
 def tell(workflow, overrides, state, params, measures, failed) -> None:
     """Record what one parameter set measured (or how it failed) in the state file."""
-    from orchestrator.calibrate.loop import tell_batch
+    from orchestrator.api import tell as tell_batch
 
     def parsed(name, text):
         try:

@@ -62,10 +62,10 @@ import yaml
 
 from orchestrator.errors import ConfigError, ReadError
 from orchestrator.experiments import get_experiment
+from orchestrator.experiments.base import GENERIC_MEASURES
 from orchestrator.io.enginelog import read_particle_steps
 from orchestrator.layout import FIDELITY_DIR, FIDELITY_SUMMARY, FIDELITY_TABLE, LOG_NAME
 from orchestrator.measures.overlap import OVERLAP_WARNING_RATIO
-from orchestrator.run.checks import GENERIC_MEASURES
 from orchestrator.workflow.schema import (
     FidelityLadderConfig,
     Workflow,

@@ -320,3 +320,12 @@ def plot_convergence(calibrator: Calibrator, out_dir: str | Path) -> list[Path]:
     right.set(xlabel="runs", title="surrogate after each round")
     fig.tight_layout()
     return save_figure(fig, out_dir, "convergence")
+
+
+def calibration_figures(
+    calibrator: Calibrator, result: Result, out_dir: Path, units: dict[str, str]
+) -> list[Path]:
+    """Every figure of a calibration: the surfaces with their bands, and its convergence."""
+    return plot_calibration(calibrator, result, out_dir, units=units) + plot_convergence(
+        calibrator, out_dir
+    )

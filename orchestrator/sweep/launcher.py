@@ -93,16 +93,19 @@ def plan(
     workflow: Workflow,
     points: list[dict[str, float]] | None = None,
     repeats: int | None = None,
+    experiments: list[str] | None = None,
 ) -> list[RunSpec]:
     """Every run of the workflow's design (or of ``points``, the parameter sets a
-    calibrator asks for): parameter set x experiment x repeat seed."""
+    calibrator asks for): parameter set x experiment x repeat seed. ``experiments``
+    names the experiments to run (default: all)."""
     design = workflow.design
     if repeats is None:
         repeats = design.repeats if design is not None and points is None else 1
     sets = points if points is not None else parameter_sets(design, workflow.parameters)
+    chosen = [workflow.experiment(label) for label in experiments or []] or workflow.experiments
     specs: dict[str, RunSpec] = {}
     for values in sets:
-        for config in workflow.experiments:
+        for config in chosen:
             for seed in repeat_seeds(config.seed, repeats):
                 (spec,) = build_specs(workflow, values, experiments=[config.label], seed=seed)
                 if spec.run_id in specs:
@@ -158,12 +161,14 @@ def run_sweep(
     handle_signals: bool = False,
     points: list[dict[str, float]] | None = None,
     repeats: int | None = None,
+    experiments: list[str] | None = None,
 ) -> SweepReport:
     """Run (or resume) the sweep of a workflow into ``out`` and report how it ended.
 
     ``stop`` ends the sweep cleanly when set; ``handle_signals`` sets it on SIGINT and
     SIGTERM (the command line does this; it needs the main thread). ``points`` replaces
-    the workflow's design with explicit parameter sets, each run ``repeats`` times.
+    the workflow's design with explicit parameter sets, each run ``repeats`` times;
+    ``experiments`` runs only the experiments of those names.
     """
     workflow = load_workflow(source, overrides)
     config = executor_config(workflow, executor, workers, scheduler)
@@ -171,7 +176,7 @@ def run_sweep(
     stop = stop or threading.Event()
     signals = stop_on_signals(stop) if handle_signals else contextlib.nullcontext()
     with signals, _exclusive(out_dir), Ledger.of(out_dir) as ledger:
-        specs = plan(workflow, points, repeats)
+        specs = plan(workflow, points, repeats, experiments)
         runs, refused = _prepare(specs, out_dir / RUNS_DIR)
         ledger.add(_new_run(spec) for spec in specs)
         skip = {"complete", "failed"} if not retry_failed else {"complete"}

@@ -494,7 +494,7 @@ class Workflow(Strict):
         """The ladder's experiment exists, its tolerances name measures, and every rung's
         overrides give a valid workflow."""
         from orchestrator.experiments import get_experiment
-        from orchestrator.run.checks import GENERIC_MEASURES
+        from orchestrator.experiments.base import GENERIC_MEASURES
 
         if ladder.experiment is not None:
             try:
