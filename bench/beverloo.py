@@ -29,7 +29,7 @@ from orchestrator.layout import RUN_RESULT_NAME
 from orchestrator.measures.beverloo import beverloo_rate, fit_beverloo
 from orchestrator.run.pipeline import execute
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 HERE = Path(__file__).resolve().parent
 RADIUS = 0.0025

@@ -33,7 +33,8 @@ import problems
 from orchestrator.calibrate.base import FLOW_MEASURE
 from orchestrator.calibrate.loop import tell_rows
 from orchestrator.sweep.launcher import run_sweep
-from orchestrator.workflow.schema import Workflow, load_workflow
+from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.schema import Workflow
 
 WORKFLOW = problems.REPO / "workflows" / "gsmc_example.yaml"
 #: Engine seeds of the target runs; evaluations use the workflow's (seed 1).

@@ -43,7 +43,7 @@ def plain_loop(data: dict, scratch: Path) -> float:
     """(a): render every deck first (untimed), then time liggghts on each in turn."""
     from orchestrator.run.rundir import RunDir
     from orchestrator.sweep.launcher import plan
-    from orchestrator.workflow.schema import load_workflow
+    from orchestrator.workflow.load import load_workflow
 
     runs = [RunDir.create(scratch, spec) for spec in plan(load_workflow(data))]
     liggghts = shutil.which("liggghts")

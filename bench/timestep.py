@@ -63,7 +63,7 @@ def without_check(data: dict, fraction: float, seed: int, scratch) -> dict:
     from orchestrator.run.deck import render
     from orchestrator.run.engine import run_engine
     from orchestrator.run.runspec import build_specs
-    from orchestrator.workflow.schema import load_workflow
+    from orchestrator.workflow.load import load_workflow
 
     fid = "experiments.0.fidelity"
     wf = load_workflow(

@@ -18,7 +18,7 @@ from pathlib import Path
 from orchestrator.experiments import REGISTRY, get_experiment
 from orchestrator.inputs.derived import timestep
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_MATERIAL = {"radius": 0.0025, "density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}

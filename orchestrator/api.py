@@ -22,7 +22,7 @@ from orchestrator.calibrate.loop import analyse as analyse_ledger
 from orchestrator.calibrate.loop import calibrate as calibrate_once
 from orchestrator.calibrate.objective import compare
 from orchestrator.fidelity.ladder import LadderReport, apply_recommendation, run_ladder
-from orchestrator.io import read_dump
+from orchestrator.io.dump import read_dump
 from orchestrator.layout import FINAL_DUMP, SIDE_VIEW_NAME
 from orchestrator.measures.image_aor import image_angle_of_repose, load_image
 from orchestrator.report.calibration_plots import calibration_figures
@@ -35,7 +35,8 @@ from orchestrator.run.runspec import build_specs
 from orchestrator.stages import StagedCalibration, run_stages
 from orchestrator.sweep.launcher import Progress, SweepReport, run_sweep
 from orchestrator.sweep.results import results_frame, sweep_status
-from orchestrator.workflow.schema import Workflow, load_workflow
+from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.schema import Workflow
 
 OnProgress = Callable[[Progress], None]
 

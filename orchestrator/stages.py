@@ -25,7 +25,9 @@ from orchestrator.layout import STAGE_FILE, STAGES_DIR, STAGES_SUMMARY, WORKFLOW
 from orchestrator.report.calibration_plots import calibration_figures
 from orchestrator.run.runspec import build_specs, content_id
 from orchestrator.sweep.launcher import run_sweep
-from orchestrator.workflow.schema import StageConfig, Workflow, load_workflow
+from orchestrator.workflow.configs import StageConfig
+from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.schema import Workflow
 
 log = logging.getLogger(__name__)
 

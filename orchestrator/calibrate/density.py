@@ -17,7 +17,8 @@ from typing import Any
 
 from orchestrator.errors import ConfigError, SimulationError
 from orchestrator.sweep.launcher import run_sweep
-from orchestrator.workflow.schema import Workflow, load_workflow
+from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.schema import Workflow
 
 log = logging.getLogger(__name__)
 

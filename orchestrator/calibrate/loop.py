@@ -31,7 +31,8 @@ from orchestrator.run.runspec import build_specs
 from orchestrator.sweep.design import repeat_seeds
 from orchestrator.sweep.launcher import executor_config, run_sweep
 from orchestrator.sweep.ledger import Ledger
-from orchestrator.workflow.schema import Target, Workflow, load_workflow
+from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.schema import Target, Workflow
 
 log = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from orchestrator.calibrate.base import Calibrator, Result
 from orchestrator.calibrate.factorial import Factorial
 from orchestrator.calibrate.loop import make_calibrator
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 
 def _state_calibrator(source, overrides, state: Path) -> tuple[Calibrator, dict]:

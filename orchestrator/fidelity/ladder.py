@@ -66,13 +66,10 @@ from orchestrator.experiments.base import GENERIC_MEASURES
 from orchestrator.io.enginelog import read_particle_steps
 from orchestrator.layout import FIDELITY_DIR, FIDELITY_SUMMARY, FIDELITY_TABLE, LOG_NAME
 from orchestrator.measures.overlap import OVERLAP_WARNING_RATIO
-from orchestrator.workflow.schema import (
-    FidelityLadderConfig,
-    Workflow,
-    apply_override,
-    load_workflow,
-    override_item,
-)
+from orchestrator.workflow.configs import FidelityLadderConfig
+from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.overrides import apply_override, override_item
+from orchestrator.workflow.schema import Workflow
 
 if TYPE_CHECKING:
     import pandas as pd

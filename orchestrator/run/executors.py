@@ -22,7 +22,7 @@ from multiprocessing.managers import SyncManager
 from typing import Any, Protocol
 
 from orchestrator.errors import ConfigError, MissingExtraError
-from orchestrator.workflow.schema import ExecutorConfig
+from orchestrator.workflow.configs import ExecutorConfig
 
 log = logging.getLogger(__name__)
 

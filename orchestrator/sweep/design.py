@@ -20,7 +20,7 @@ from orchestrator.seeds import rng
 
 if TYPE_CHECKING:
     from orchestrator.inputs.parameters import Range
-    from orchestrator.workflow.schema import DesignConfig
+    from orchestrator.workflow.configs import DesignConfig
 
 log = logging.getLogger(__name__)
 

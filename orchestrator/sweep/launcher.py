@@ -34,7 +34,10 @@ from orchestrator.run.worker import Outcome, run_task
 from orchestrator.sweep.design import parameter_sets, repeat_seeds
 from orchestrator.sweep.ledger import STATUSES, Finished, Ledger, LedgerError, NewRun
 from orchestrator.sweep.results import failure_summary
-from orchestrator.workflow.schema import ExecutorConfig, Workflow, config_error, load_workflow
+from orchestrator.workflow.configs import ExecutorConfig
+from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.messages import config_error
+from orchestrator.workflow.schema import Workflow
 
 log = logging.getLogger(__name__)
 

@@ -9,7 +9,7 @@ from orchestrator.io.dump import read_dump
 from orchestrator.io.enginelog import parse_log
 from orchestrator.layout import LOG_NAME
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_workflow
 

@@ -8,7 +8,7 @@ import pytest
 from orchestrator.io.dump import read_dump
 from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_workflow
 

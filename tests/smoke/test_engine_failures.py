@@ -7,7 +7,7 @@ from orchestrator.inputs.engine import EngineConfig
 from orchestrator.run.engine import run_engine
 from orchestrator.run.pipeline import execute
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.engine

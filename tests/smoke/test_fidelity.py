@@ -11,7 +11,7 @@ import yaml
 
 from orchestrator.cli.commands import main
 from orchestrator.sweep.ledger import Ledger
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.engine

@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 
 from orchestrator.experiments.base import with_sphere_masses
 from orchestrator.io.dump import read_dump
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import run_workflow
 

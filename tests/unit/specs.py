@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from orchestrator.run.runspec import RunSpec, build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 MATERIAL = {"radius": 0.0025, "density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}
 

@@ -5,7 +5,7 @@ import pytest
 from orchestrator.errors import ConfigError
 from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 SMOKE = "workflows/bulk_density_smoke.yaml"
 

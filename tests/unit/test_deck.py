@@ -6,7 +6,7 @@ from orchestrator.inputs.fidelity import Fidelity
 from orchestrator.inputs.material import Material
 from orchestrator.run.deck import render, render_text
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 
 def test_rayleigh_time_matches_the_hand_computed_value():

@@ -15,7 +15,7 @@ from orchestrator.sweep.design import (
     repeat_seeds,
     sobol,
 )
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.sweep_workflow import workflow_data
 
 NAMES = ["sliding_friction", "rolling_friction", "restitution", "density"]

@@ -6,7 +6,7 @@ from orchestrator.experiments import REGISTRY, get_experiment
 from orchestrator.inputs.parameters import PARAMETERS
 from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.unit import synthetic
 
 KINDS = sorted(REGISTRY)

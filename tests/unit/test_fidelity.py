@@ -26,7 +26,8 @@ from orchestrator.fidelity.ladder import (
 from orchestrator.run.pipeline import RunResult
 from orchestrator.run.worker import Outcome
 from orchestrator.sweep import launcher as sweep_module
-from orchestrator.workflow.schema import FidelityLadderConfig, load_workflow
+from orchestrator.workflow.configs import FidelityLadderConfig
+from orchestrator.workflow.load import load_workflow
 from tests.sweep_workflow import workflow_data
 
 PARTICLES = 400

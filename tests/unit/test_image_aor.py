@@ -81,7 +81,7 @@ def test_measure_photo_command_prints_the_angles(tmp_path, capsys):
 def test_a_workflow_target_can_be_a_photo(smoke_workflow, tmp_path):
     import yaml
 
-    from orchestrator.workflow.schema import load_workflow
+    from orchestrator.workflow.load import load_workflow
 
     cv2.imwrite(str(tmp_path / "heap.png"), heap_photo(29.0, 29.0))
     data = yaml.safe_load(smoke_workflow.read_text())

@@ -4,7 +4,7 @@ from numpy.testing import assert_allclose
 
 from orchestrator.errors import ConfigError, MeasureError
 from orchestrator.measures.compression import compression_curve
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.unit.synthetic import compression_series
 
 AREA = np.pi * 0.025**2

@@ -3,7 +3,7 @@ from numpy.testing import assert_allclose
 
 from orchestrator.errors import ConfigError, MeasureError
 from orchestrator.measures.inclined import sliding_onset
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.unit.synthetic import tilt_series
 
 D = 0.005

@@ -13,7 +13,7 @@ from orchestrator.experiments.sizing import wrapped_depth
 from orchestrator.inputs.fidelity import Fidelity
 from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.unit.specs import MATERIAL
 from tests.unit.synthetic_flow import synthetic_outputs_draw_down, synthetic_outputs_shear_box
 

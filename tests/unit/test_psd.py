@@ -20,7 +20,7 @@ from orchestrator.inputs.psd import (
 )
 from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 ELASTIC = {"density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}
 #: Radii 1 and 2 mm: a 2 mm particle has 8 times the volume (and mass) of a 1 mm one.

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from orchestrator.run.engine import engine_version
 from orchestrator.run.runspec import build_specs, content_id
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.sweep_workflow import workflow_data
 
 leaves = st.one_of(

@@ -12,7 +12,7 @@ from orchestrator.experiments import get_experiment
 from orchestrator.layout import DECK_NAME, FINAL_DUMP, INPUTS_NAME, RUN_RESULT_NAME, SPEC_NAME
 from orchestrator.run.rundir import RunDir
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.sweep_workflow import workflow_data
 
 

@@ -22,7 +22,7 @@ from orchestrator.inputs.shapes import (
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.run.deck import clump_insertions, render_text
 from orchestrator.run.runspec import build_specs
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 SPHERE = 4.0 / 3.0 * math.pi
 MATERIAL = {"radius": 0.0025, "density": 2500, "youngs_modulus": 5e6, "poisson_ratio": 0.3}

@@ -4,7 +4,7 @@ import orchestrator.stages as stages
 from orchestrator.errors import ConfigError
 from orchestrator.run.runspec import build_specs
 from orchestrator.stages import StageResult, run_stages, stage_workflow
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 
 STAGED = REPO / "workflows" / "staged_smoke.yaml"

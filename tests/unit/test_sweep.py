@@ -22,7 +22,8 @@ from orchestrator.sweep import launcher as sweep_module
 from orchestrator.sweep.launcher import executor_config, run_sweep
 from orchestrator.sweep.ledger import Ledger, LedgerError
 from orchestrator.sweep.results import render_results, results_frame, sweep_status
-from orchestrator.workflow.schema import ExecutorConfig, load_workflow
+from orchestrator.workflow.configs import ExecutorConfig
+from orchestrator.workflow.load import load_workflow
 from tests.sweep_workflow import workflow_data, write_workflow
 
 

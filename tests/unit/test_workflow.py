@@ -4,7 +4,7 @@ import pytest
 import yaml
 
 from orchestrator.errors import ConfigError
-from orchestrator.workflow.schema import load_workflow
+from orchestrator.workflow.load import load_workflow
 
 
 @pytest.fixture

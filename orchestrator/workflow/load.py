@@ -1,0 +1,57 @@
+"""Loading a workflow: YAML file or mapping, overrides, photo paths, one validation."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import yaml
+from pydantic import ValidationError
+
+from orchestrator.errors import ConfigError
+from orchestrator.workflow.messages import config_error
+from orchestrator.workflow.overrides import apply_override
+from orchestrator.workflow.schema import Workflow
+
+
+def load_workflow(
+    source: str | Path | dict | Workflow, overrides: list[str] | None = None
+) -> Workflow:
+    """Validate a workflow from a YAML path or a mapping; ``overrides`` are ``key=value``."""
+    if isinstance(source, Workflow):
+        if not overrides:
+            return source
+        source = source.model_dump(mode="json", exclude_unset=True)
+    if isinstance(source, dict):
+        data = copy.deepcopy(source)
+        where = "<dict>"
+    else:
+        path = Path(source)
+        where = str(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ConfigError(f"cannot read workflow {path}: {exc.strerror}") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: a workflow is a mapping, got {type(data).__name__}")
+        _resolve_photos(data, path.parent)
+    for item in overrides or []:
+        apply_override(data, item)
+    try:
+        return Workflow.model_validate(data)
+    except ValidationError as exc:
+        raise config_error(exc, Workflow, source=where) from None
+
+
+def _resolve_photos(data: dict, base: Path) -> None:
+    """Photo targets are paths relative to the workflow file."""
+    experiments = data.get("experiments")
+    for experiment in experiments if isinstance(experiments, list) else []:
+        targets = experiment.get("targets") if isinstance(experiment, dict) else None
+        for target in (targets or {}).values() if isinstance(targets, dict) else []:
+            if isinstance(target, dict) and isinstance(target.get("photo"), str):
+                target["photo"] = str(base / target["photo"])
