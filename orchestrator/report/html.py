@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import base64
 import json
-import sqlite3
 from collections import Counter
 from datetime import UTC, datetime
 from pathlib import Path
@@ -20,7 +19,18 @@ from typing import Any
 import jinja2
 
 from orchestrator.errors import ConfigError
-from orchestrator.layout import LEDGER_NAME, REPORT_NAME, SUMMARY_JSON, SUMMARY_MD
+from orchestrator.layout import (
+    CALIBRATION_DIR,
+    CALIBRATION_RESULT_NAME,
+    FIDELITY_DIR,
+    REPORT_NAME,
+    STAGES_SUMMARY,
+    SUMMARY_JSON,
+    SUMMARY_MD,
+    WORKFLOW_COPY,
+    ledger_path,
+)
+from orchestrator.sweep.ledger import Ledger
 
 TEMPLATE_NAME = "report.html.j2"
 
@@ -30,7 +40,8 @@ def write_report(out_dir: str | Path) -> list[Path]:
     sections = _sections(out_dir)
     if not sections:
         raise ConfigError(
-            f"{out_dir}: nothing to report: no stages.json and no calibration/calibration.json"
+            f"{out_dir}: nothing to report: no {STAGES_SUMMARY} and no "
+            f"{CALIBRATION_DIR}/{CALIBRATION_RESULT_NAME}"
             " (run demcal calibrate first)"
         )
     workflow = _workflow_copy(out_dir, sections)
@@ -45,7 +56,7 @@ def write_report(out_dir: str | Path) -> list[Path]:
         "sections": sections,
         "final": final,
         "statistics": statistics,
-        "fidelity": [_embed(p) for p in sorted((out_dir / "fidelity").glob("*.png"))],
+        "fidelity": [_embed(p) for p in sorted((out_dir / FIDELITY_DIR).glob("*.png"))],
     }
     html = _environment().get_template(TEMPLATE_NAME).render(**context)
     paths = [out_dir / REPORT_NAME, out_dir / SUMMARY_MD, out_dir / SUMMARY_JSON]
@@ -71,11 +82,11 @@ def write_report(out_dir: str | Path) -> list[Path]:
 
 
 def _sections(out_dir: Path) -> list[dict[str, Any]]:
-    staged = out_dir / "stages.json"
+    staged = out_dir / STAGES_SUMMARY
     if staged.exists():
         data = json.loads(staged.read_text())
         return [_stage_section(s) for s in data["stages"]]
-    single = out_dir / "calibration" / "calibration.json"
+    single = out_dir / CALIBRATION_DIR / CALIBRATION_RESULT_NAME
     if single.exists():
         result = json.loads(single.read_text())
         return [
@@ -97,7 +108,7 @@ def _sections(out_dir: Path) -> list[dict[str, Any]]:
 def _stage_section(stage: dict[str, Any]) -> dict[str, Any]:
     directory = Path(stage["out_dir"])
     details = stage.get("details", {})
-    figures = [_embed(p) for p in sorted((directory / "calibration").glob("*.png"))]
+    figures = [_embed(p) for p in sorted((directory / CALIBRATION_DIR).glob("*.png"))]
     checks = []
     for label, check in details.get("checks", {}).items():
         for measure, c in check.get("targets", {}).items():
@@ -123,8 +134,8 @@ def _stage_section(stage: dict[str, Any]) -> dict[str, Any]:
 
 
 def _workflow_copy(out_dir: Path, sections) -> dict:
-    for candidate in [out_dir / "workflow.json", out_dir / "calibration" / "workflow.json"] + [
-        Path(s["dir"]) / "calibration" / "workflow.json" for s in sections
+    for candidate in [out_dir / WORKFLOW_COPY, out_dir / CALIBRATION_DIR / WORKFLOW_COPY] + [
+        Path(s["dir"]) / CALIBRATION_DIR / WORKFLOW_COPY for s in sections
     ]:
         if candidate.exists():
             return json.loads(candidate.read_text())
@@ -136,7 +147,7 @@ def _final(out_dir: Path, sections) -> dict[str, Any]:
     for s in sections:
         values.update(s["values"])
         extents.update({k: v for k, v in s["extents"].items() if k in s["values"]})
-    staged = out_dir / "stages.json"
+    staged = out_dir / STAGES_SUMMARY
     if staged.exists():
         data = json.loads(staged.read_text())
         values = data.get("final_parameters", values)
@@ -147,25 +158,20 @@ def _final(out_dir: Path, sections) -> dict[str, Any]:
 
 
 def _statistics(directories: list[Path]) -> dict[str, Any]:
-    """Runs, failures by kind and CPU time over every ledger (or result file) found."""
+    """Runs, failures by kind and CPU time over the ledgers of the sections' folders."""
     statuses: Counter = Counter()
     failures: Counter = Counter()
     cpu = 0.0
     for directory in directories:
-        ledger = directory / LEDGER_NAME
-        if ledger.exists():
-            with sqlite3.connect(f"file:{ledger}?mode=ro", uri=True) as db:
-                rows = db.execute("SELECT status, failure_kind, wall_time_s FROM runs").fetchall()
-        else:
-            rows = []
-            for result in directory.glob("runs/*/result.json"):
-                r = json.loads(result.read_text())
-                rows.append((r.get("status"), r.get("failure_kind"), r.get("wall_time_s")))
-        for status, kind, wall in rows:
-            statuses[status] += 1
-            if status == "failed":
-                failures[kind or "unknown"] += 1
-            cpu += wall or 0.0
+        if not ledger_path(directory).exists():
+            continue
+        with Ledger.of(directory, create=False) as ledger:
+            rows = ledger.rows()
+        for row in rows:
+            statuses[row["status"]] += 1
+            if row["status"] == "failed":
+                failures[row["failure_kind"] or "unknown"] += 1
+            cpu += row["wall_time_s"] or 0.0
     return {
         "runs": sum(statuses.values()),
         "by_status": dict(statuses),
