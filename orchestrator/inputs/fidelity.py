@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_serializer, model_validator
+from pydantic import Field, model_validator
 
 from orchestrator.errors import ConfigError
-from orchestrator.inputs.base import Strict, _omit_at_default
+from orchestrator.inputs.base import Strict
 
 #: The fields each particle scaling method takes (besides ``method``).
 SCALE_FIELDS = {"exact": ("factor",), "coarse_graining": ("factor",), "scalping": ("cut_radius",)}
@@ -26,10 +26,6 @@ class ParticleScale(Strict):
     method: Literal["exact", "scalping", "coarse_graining"]
     factor: float | None = Field(None, gt=0, description="exact, coarse_graining")
     cut_radius: float | None = Field(None, gt=0, description="m, scalping")
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return _omit_at_default(self, handler(self), ("factor", "cut_radius"))
 
     @model_validator(mode="after")
     def _fields_of_method(self) -> ParticleScale:
@@ -51,10 +47,6 @@ class ParticleScale(Strict):
         return self
 
 
-#: Fidelity fields added after the first run ids were issued (omitted at their defaults).
-FIDELITY_LATER_FIELDS = ("particle_scale", "periodic_depth")
-
-
 class Fidelity(Strict):
     """How much of the scene is modelled; each knob trades accuracy for time."""
 
@@ -72,7 +64,3 @@ class Fidelity(Strict):
         "and back walls), so the angles carry no wall friction; false (default) models a "
         "slab between frictional front and back walls. Other experiments refuse true",
     )
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return _omit_at_default(self, handler(self), FIDELITY_LATER_FIELDS)

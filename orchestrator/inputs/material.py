@@ -5,10 +5,10 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, model_serializer, model_validator
+from pydantic import Field, model_validator
 
 from orchestrator.errors import ConfigError
-from orchestrator.inputs.base import Strict, _omit_at_default
+from orchestrator.inputs.base import Strict
 from orchestrator.inputs.shapes import (
     DEFAULT_OVERLAP,
     LIBRARY_CLUMPS,
@@ -34,10 +34,6 @@ class ClumpSphere(Strict):
     radius: float = Field(gt=0)
 
 
-#: Material fields added after the first run ids were issued (omitted at their defaults).
-MATERIAL_SHAPE_FIELDS = ("shape", "overlap", "clump_spheres", "size_basis")
-
-
 class Material(Strict):
     """Particle properties; SI units (m, kg/m3, Pa).
 
@@ -60,10 +56,6 @@ class Material(Strict):
     )
     clump_spheres: list[ClumpSphere] | None = Field(None, min_length=2)
     size_basis: Literal["mass", "number"] = "mass"
-
-    @model_serializer(mode="wrap")
-    def _dump(self, handler):
-        return _omit_at_default(self, handler(self), MATERIAL_SHAPE_FIELDS)
 
     @model_validator(mode="after")
     def _one_size(self) -> Material:

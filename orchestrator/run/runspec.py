@@ -15,6 +15,11 @@ from orchestrator.inputs.fidelity import Fidelity
 from orchestrator.inputs.material import Material
 from orchestrator.workflow.schema import Workflow
 
+#: The version of the run-id recipe (``RunSpec.canonical``). Version 2 hashes every field
+#: of the resolved inputs; version 1 left out fields added later while at their defaults.
+#: A run made under another version is not reused (the sweep says so).
+RUN_ID_VERSION = 2
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -35,6 +40,7 @@ class RunSpec:
     def canonical(self) -> dict[str, Any]:
         """Everything that changes the result of the run, as plain JSON data."""
         return {
+            "run_id_version": RUN_ID_VERSION,
             "experiment": self.experiment,
             "experiment_version": self.experiment_version,
             "template_sha256": self.template_sha256,

@@ -29,7 +29,7 @@ from orchestrator.errors import ConfigError
 from orchestrator.layout import LOCK_NAME, RUNS_DIR
 from orchestrator.run.executors import open_backend
 from orchestrator.run.rundir import RunDir
-from orchestrator.run.runspec import RunSpec, build_specs
+from orchestrator.run.runspec import RUN_ID_VERSION, RunSpec, build_specs
 from orchestrator.run.worker import Outcome, run_task
 from orchestrator.sweep.design import parameter_sets, repeat_seeds
 from orchestrator.sweep.ledger import STATUSES, Finished, Ledger, LedgerError, NewRun
@@ -179,6 +179,7 @@ def run_sweep(
     stop = stop or threading.Event()
     signals = stop_on_signals(stop) if handle_signals else contextlib.nullcontext()
     with signals, _exclusive(out_dir), Ledger.of(out_dir) as ledger:
+        _note_run_id_version(ledger, out_dir)
         specs = plan(workflow, points, repeats, experiments)
         runs, refused = _prepare(specs, out_dir / RUNS_DIR)
         ledger.add(_new_run(spec) for spec in specs)
@@ -313,6 +314,27 @@ class _Launcher:
         for name, delta in changes.items():
             setattr(self.progress, name, getattr(self.progress, name) + delta)
         self.on_progress(self.progress)
+
+
+def _note_run_id_version(ledger: Ledger, out_dir: Path) -> None:
+    """Say once when a ledger's runs were hashed by another run-id recipe: none of them
+    can be reused, and a silent rerun of everything would look like a lost cache."""
+    found = ledger.meta("run_id_version") or "1"
+    if found == str(RUN_ID_VERSION):
+        return
+    recorded = len(ledger.rows())
+    if recorded:
+        log.warning(
+            "%s: its %d recorded run(s) were made under run-id version %s and this demcal "
+            "hashes runs with version %d, so none of them is reused; they stay in %s "
+            "(use a new output folder to keep them apart)",
+            out_dir,
+            recorded,
+            found,
+            RUN_ID_VERSION,
+            out_dir / RUNS_DIR,
+        )
+    ledger.set_meta("run_id_version", str(RUN_ID_VERSION))
 
 
 def _new_run(spec: RunSpec) -> NewRun:

@@ -214,6 +214,14 @@ class Ledger:
         row = self._db.execute("SELECT * FROM runs WHERE id = ?", (run_id,)).fetchone()
         return _decode(row) if row is not None else None
 
+    def meta(self, key: str) -> str | None:
+        row = self._db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return None if row is None else row[0]
+
+    def set_meta(self, key: str, value: str) -> None:
+        with self.transaction() as db:
+            db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, value))
+
     def rows(self, status: str | None = None) -> list[dict[str, Any]]:
         """Every run (or those in ``status``), in the order they were first recorded."""
         query = "SELECT * FROM runs"

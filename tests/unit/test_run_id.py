@@ -80,6 +80,7 @@ def test_a_run_id_hashes_the_engine_version_and_every_canonical_field():
     canonical = spec.canonical()
     assert canonical["engine"]["version"] == engine_version("liggghts") != "unknown"
     assert set(canonical) == {
+        "run_id_version",
         "experiment",
         "experiment_version",
         "template_sha256",

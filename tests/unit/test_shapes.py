@@ -21,7 +21,7 @@ from orchestrator.inputs.shapes import (
 )
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.run.deck import clump_insertions, render_text
-from orchestrator.run.runspec import build_specs
+from orchestrator.run.runspec import RUN_ID_VERSION, build_specs
 from orchestrator.workflow.load import load_workflow
 
 SPHERE = 4.0 / 3.0 * math.pi
@@ -133,16 +133,12 @@ def test_shape_errors_name_the_field_the_value_and_what_is_allowed(material, fie
     assert says in str(info.value)
 
 
-def test_sphere_materials_dump_as_before_so_their_run_ids_stay():
+def test_the_run_id_hashes_every_material_and_fidelity_field_of_the_resolved_inputs():
     spec = spec_of()
-    assert set(spec.canonical()["material"]) == {
-        "radius",
-        "size_distribution",
-        "density",
-        "youngs_modulus",
-        "poisson_ratio",
-    }
-    assert "particle_scale" not in spec.canonical()["fidelity"]
+    canonical = spec.canonical()
+    assert set(canonical["material"]) == set(Material.model_fields)
+    assert set(canonical["fidelity"]) == set(Fidelity.model_fields)
+    assert canonical["run_id_version"] == RUN_ID_VERSION == 2
     assert spec_of(shape="pair").run_id != spec.run_id
 
 
