@@ -53,12 +53,11 @@ def stl_y(text: str) -> np.ndarray:
     )
 
 
-def test_the_default_is_walled_and_left_out_of_the_dump_so_run_ids_stay():
+def test_the_default_is_walled_and_the_run_id_tells_walled_from_periodic():
     assert Fidelity().periodic_depth is False
-    assert "periodic_depth" not in Fidelity().model_dump()
-    assert Fidelity(periodic_depth=True).model_dump()["periodic_depth"] is True
     walled, periodic = spec_of("draw_down", False), spec_of("draw_down", True)
-    assert "periodic_depth" not in walled.canonical()["fidelity"]
+    assert walled.canonical()["fidelity"]["periodic_depth"] is False
+    assert periodic.canonical()["fidelity"]["periodic_depth"] is True
     assert walled.run_id != periodic.run_id
 
 
