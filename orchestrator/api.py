@@ -34,7 +34,7 @@ from orchestrator.run.rundir import RunDir
 from orchestrator.run.runspec import build_specs
 from orchestrator.stages import StagedCalibration, run_stages
 from orchestrator.sweep.launcher import Progress, SweepReport, run_sweep
-from orchestrator.sweep.results import results_frame, sweep_status
+from orchestrator.sweep.results import render_results, results_frame, sweep_status
 from orchestrator.workflow.schema import Workflow, load_workflow
 
 OnProgress = Callable[[Progress], None]
@@ -130,6 +130,14 @@ def status(out: Path) -> dict[str, Any]:
 def results(out: Path, *, aggregate: bool = False) -> pd.DataFrame:
     """The runs of ``out`` as a DataFrame, one row per run (or per parameter set)."""
     return results_frame(out, aggregate=aggregate)
+
+
+def export_results(
+    out: Path, fmt: str = "table", *, aggregate: bool = False, output: Path | None = None
+) -> str | Path:
+    """``results`` as text (table, csv, json), or written to ``output`` (parquet needs
+    one): the path written, else the text."""
+    return render_results(results(out, aggregate=aggregate), fmt, output)
 
 
 def calibrate(
