@@ -1,0 +1,191 @@
+"""What the ``demcal`` commands print: pure functions from API results to text.
+
+Each function returns exactly what its command writes, final newline included, so the
+wording users script against is unit-tested on constructed results without running
+anything. ``fmt`` is the command's ``--format``: ``json`` or ``table`` (text).
+Heavy modules are imported inside the functions (or only for typing) so that
+``demcal --help`` starts fast.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from orchestrator.calibrate.density import DensitySolution
+    from orchestrator.calibrate.loop import Calibration
+    from orchestrator.fidelity.ladder import LadderReport
+    from orchestrator.run.pipeline import RunResult
+    from orchestrator.stages import StagedCalibration
+    from orchestrator.workflow.schema import Workflow
+
+
+def to_json(data: Any) -> str:
+    """Indented JSON; numpy numbers become floats."""
+    return json.dumps(data, indent=2, default=float) + "\n"
+
+
+def number(value: Any) -> str:
+    """A float to four significant digits; anything else as ``str``."""
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def _values(values: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={number(v)}" for k, v in values.items())
+
+
+def paths(written: Iterable[Path]) -> str:
+    """One path a line (decks rendered, files written); nothing for none."""
+    return "".join(f"{p}\n" for p in written)
+
+
+def warning(message: str) -> str:
+    return f"warning: {message}\n"
+
+
+def checked(workflow: Workflow) -> str:
+    return f"ok: {workflow.name}: {len(workflow.experiments)} experiment(s)\n"
+
+
+def told(count: int, state: Path) -> str:
+    return f"told: {count} result(s) in {state}\n"
+
+
+def wrote(path: Path) -> str:
+    return f"wrote {path}\n"
+
+
+# --- single runs ------------------------------------------------------------------------
+
+
+def runs(results: list[RunResult], fmt: str) -> str:
+    """``demcal run``: each run's measures, and their comparison with the targets."""
+    if fmt == "json":
+        return to_json([r.summary() for r in results])
+    return run_table(results)
+
+
+def run_table(results: list[RunResult]) -> str:
+    lines = []
+    for r in results:
+        if r.status != "complete":
+            lines.append(f"{r.label}: FAILED ({r.failure_kind}) {r.failure_reason}")
+            continue
+        lines.append(f"{r.label}: complete in {r.wall_time_s:.1f} s ({r.run_dir})")
+        experiment_units = units(r.experiment)
+        for name, value in r.measures.items():
+            line = f"  {name:<16} {number(value):>10} {experiment_units.get(name, '')}"
+            if name in r.targets:
+                t = r.targets[name]
+                verdict = "inside" if t["within"] else "outside"
+                line += (
+                    f"   target {number(t['target'])} +- {number(t['error'])}: {verdict} "
+                    f"({t['normalised']:+.1f} errors)"
+                )
+            lines.append(line)
+    return "\n".join(lines) + "\n"
+
+
+def units(kind: str) -> dict[str, str]:
+    """The units an experiment kind's measures are shown with (none for 1 and bool)."""
+    from orchestrator.experiments import get_experiment
+
+    measures = get_experiment(kind).measures
+    return {name: unit for name, unit in measures.items() if unit not in ("1", "bool")}
+
+
+def photo_measures(measures: dict[str, float | None], fmt: str) -> str:
+    """``demcal measure-photo``: one measure a line, ``-`` where none was found."""
+    if fmt == "json":
+        return to_json(measures)
+    return "".join(
+        f"{name:<16} {number(value) if value is not None else '-'}\n"
+        for name, value in measures.items()
+    )
+
+
+def density(solution: DensitySolution, fmt: str) -> str:
+    return to_json(solution.to_json()) if fmt == "json" else solution.describe() + "\n"
+
+
+def ladder(report: LadderReport, fmt: str) -> str:
+    return to_json(report.to_json()) if fmt == "json" else report.describe() + "\n"
+
+
+# --- sweeps -------------------------------------------------------------------------
+
+
+def sweep_status(data: dict[str, Any], fmt: str) -> str:
+    """``demcal status`` and ``demcal sweep``: counts by status, then each failure."""
+    if fmt == "json":
+        return to_json(data)
+    counts = ", ".join(f"{n} {status}" for status, n in data["counts"].items() if n)
+    lines = [f"{data['out_dir']}: {counts or 'no runs'}"]
+    if "cached" in data:
+        lines[0] += f" ({data['ran']} run now, {data['cached']} cached)"
+    for f in data["failures"]:
+        lines.append(
+            f"  failed {f['id'][:12]} {f['label']} [{_values(f['parameters'])}] "
+            f"seed={f['seed']}: {f['failure_kind']}: {f['failure_reason']}"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def exported(rendered: str | Path) -> str:
+    """``demcal results``: the table as text, or the path it was written to."""
+    text = str(rendered)
+    if isinstance(rendered, Path) or not text.endswith("\n"):
+        text += "\n"
+    return text
+
+
+# --- calibrations -----------------------------------------------------------------------
+
+
+def calibration(result: Calibration, fmt: str) -> str:
+    """``demcal calibrate`` (one calibration) and ``demcal analyse``."""
+    data = result.to_json()
+    if fmt == "json":
+        return to_json(data)
+    lines = [
+        f"verdict: {data['verdict']}  ({data['runs']} runs, {data['failed_runs']} failed; "
+        f"{data['stop_reason']})",
+        "parameters:",
+    ]
+    for name, value in data["parameters"].items():
+        low, high = data["feasible_extent"].get(name, (None, None))
+        extent = f"   feasible {low:.4g} .. {high:.4g}" if low is not None else ""
+        lines.append(f"  {name:<22} {value:.4g}{extent}")
+    lines.append("predicted:")
+    targets = result.calibrator.targets
+    for name, value in data["predicted"].items():
+        t = targets[name]
+        verdict = "inside" if abs(value - t.value) <= t.error else "outside"
+        lines.append(f"  {name:<22} {value:.4g}   target {t.value:g} +- {t.error:g}: {verdict}")
+    if data["advice"]:
+        lines.append(f"advice: {data['advice']}")
+    lines.append(f"report: {result.out_dir / 'calibration'}")
+    return "\n".join(lines) + "\n"
+
+
+def staged(result: StagedCalibration, fmt: str) -> str:
+    """``demcal calibrate`` on a workflow with stages: one line a stage, then the final."""
+    data = result.to_json()
+    if fmt == "json":
+        return to_json(data)
+    lines = []
+    for stage in data["stages"]:
+        values = _values(stage["values"]) or "-"
+        lines.append(
+            f"stage {stage['name']:<14} {stage['method']:<9} {stage['verdict']:<13} {values}"
+        )
+    lines.append("final: " + _values(data["final_parameters"]))
+    if data["message"]:
+        lines.append(f"stopped: {data['message']}")
+    lines.append(f"report: demcal report {data['out_dir']}")
+    return "\n".join(lines) + "\n"
