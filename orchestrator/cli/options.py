@@ -1,0 +1,119 @@
+"""The arguments and options of every ``demcal`` command, top-down as ``--help`` lists
+them; ``cli.commands`` pairs each list with its command. The shared ones are defined
+once so that a flag means the same everywhere."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+_file = click.Path(dir_okay=False, path_type=Path)
+_folder = click.Path(file_okay=False, path_type=Path)
+_existing = click.Path(file_okay=False, exists=True, path_type=Path)
+_positive = click.IntRange(min=1)
+
+WORKFLOW = [
+    click.argument("workflow", type=_file),
+    click.option(
+        "--set",
+        "overrides",
+        multiple=True,
+        metavar="KEY=VALUE",
+        help="Override a value: rolling_friction=0.2 or contact.rolling_friction=0.2.",
+    ),
+]
+OUT_DIR = click.argument("out", type=_existing)
+FORMAT = click.option(
+    "--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True
+)
+EXPERIMENTS = click.option(
+    "--experiment", "experiments", multiple=True, help="Only this experiment."
+)
+EXECUTOR = [  # every command that launches runs
+    click.option("--workers", type=_positive, default=None, help="Runs at a time."),
+    click.option("--executor", "executor_kind", type=click.Choice(["local", "dask"]), default=None),
+    click.option("--scheduler", metavar="ADDRESS", default=None, help="A running Dask scheduler."),
+    click.option("--out", type=_folder, default=None),
+]
+STATE = click.option(
+    "--state",
+    type=_file,
+    required=True,
+    help="JSON file holding what was told so far (created by the first tell).",
+)
+
+CHECK = WORKFLOW
+RENDER = [*WORKFLOW, EXPERIMENTS, click.option("--out", type=_folder, required=True)]
+RUN = [*WORKFLOW, EXPERIMENTS, click.option("--out", type=_folder), FORMAT]
+VIEW = [
+    click.argument("run_dir", type=_existing),
+    click.option("--out", type=_file, help="PNG to write (default RUN_DIR/final.png)."),
+]
+DENSITY = [
+    *WORKFLOW,
+    click.option("--experiment", help="The bulk_density experiment to use."),
+    click.option("--out", type=_folder),
+    click.option("--max-runs", type=int, default=4, show_default=True),
+    FORMAT,
+]
+MEASURE_PHOTO = [
+    click.argument("image", type=click.Path(dir_okay=False, exists=True, path_type=Path)),
+    click.option("--px-per-m", type=float, help="Scale, for heights in metres."),
+    click.option("--roi", metavar="X,Y,W,H", help="Region of interest in pixels."),
+    FORMAT,
+]
+SWEEP = [
+    *WORKFLOW,
+    *EXECUTOR,
+    click.option("--retry-failed", is_flag=True, help="Run the failed runs again too."),
+    FORMAT,
+]
+STATUS = [OUT_DIR, FORMAT]
+RESULTS = [
+    OUT_DIR,
+    click.option(
+        "--format",
+        "fmt",
+        type=click.Choice(["table", "csv", "json", "parquet"]),
+        default="table",
+        show_default=True,
+    ),
+    click.option("--aggregate", is_flag=True, help="Mean and std over the repeats of each set."),
+    click.option("--output", type=_file),
+]
+CALIBRATE = [
+    *WORKFLOW,
+    *EXECUTOR,
+    click.option("--keep-going", is_flag=True, help="Staged: go on after a no_overlap stage."),
+    FORMAT,
+]
+ANALYSE = [OUT_DIR, FORMAT]
+ASK = [
+    *WORKFLOW,
+    STATE,
+    click.option("--n", "count", type=_positive, help="How many sets."),
+    click.option("--result", "show_result", is_flag=True, help="Print the result instead."),
+]
+TELL = [
+    *WORKFLOW,
+    STATE,
+    click.option("--params", required=True, help='JSON: {"sliding_friction": 0.4, ...}'),
+    click.option("--measures", help='JSON: {"aor_deg": 31.2, ...}'),
+    click.option("--failed", metavar="KIND", help="The run failed (e.g. unstable)."),
+]
+REPORT = [OUT_DIR]
+FIDELITY = [
+    *WORKFLOW,
+    click.option("--experiment", help="The experiment to ladder (its name)."),
+    click.option("--seeds", type=_positive, help="Seeds per rung."),
+    click.option("--workers", type=_positive, default=1, show_default=True),
+    click.option("--out", type=_folder),
+    click.option(
+        "--apply",
+        "apply_to",
+        type=_file,
+        help="Write a copy of WORKFLOW with the recommended fidelity here.",
+    ),
+    FORMAT,
+]
