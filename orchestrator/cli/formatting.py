@@ -76,7 +76,8 @@ def run_table(results: list[RunResult]) -> str:
         if r.status != "complete":
             lines.append(f"{r.label}: FAILED ({r.failure_kind}) {r.failure_reason}")
             continue
-        lines.append(f"{r.label}: complete in {r.wall_time_s:.1f} s ({r.run_dir})")
+        took = f" in {r.wall_time_s:.1f} s" if r.wall_time_s is not None else ""
+        lines.append(f"{r.label}: complete{took} ({r.run_dir})")
         experiment_units = units(r.experiment)
         for name, value in r.measures.items():
             line = f"  {name:<16} {number(value):>10} {experiment_units.get(name, '')}"

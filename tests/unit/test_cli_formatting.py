@@ -51,6 +51,11 @@ def test_a_complete_run_lists_its_measures_with_their_units():
     assert lines[2].split() == ["heap_formed", "True"]  # a bool has no unit shown
 
 
+def test_a_complete_run_without_a_recorded_wall_time_still_prints():
+    lines = formatting.runs([run_result(wall_time_s=None)], "table").splitlines()
+    assert lines[0] == "cyl: complete (/out/runs/aaaa)"
+
+
 def test_a_measure_with_a_target_says_inside_or_outside_and_by_how_many_errors():
     inside = run_result(targets={"aor_deg": comparison(31.23456, 31.0, 0.5)})
     outside = run_result(targets={"aor_deg": comparison(31.23456, 33.0, 0.5)})
