@@ -9,6 +9,7 @@ from orchestrator.experiments import get_experiment
 from orchestrator.experiments.discharge import DischargeOutputs, layout
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.run.deck import render_text
+from tests.unit.experiments.test_draw_down import area, stl_triangles
 from tests.unit.synthetic_flow import (
     LATTICE_PACKING,
     discharge_series,
@@ -16,7 +17,6 @@ from tests.unit.synthetic_flow import (
     rig_spec,
     synthetic_outputs_discharge,
 )
-from tests.unit.test_draw_down import area, stl_triangles
 
 DISCHARGE = get_experiment("discharge")
 

@@ -9,7 +9,7 @@ from orchestrator.sweep import launcher as sweep_module
 from orchestrator.sweep.launcher import run_sweep
 from orchestrator.sweep.ledger import Ledger, NewRun
 from tests.sweep_workflow import workflow_data
-from tests.unit.test_sweep import FakeTask
+from tests.unit.sweep.test_sweep import FakeTask
 
 
 def old_ledger(out) -> None:

@@ -12,7 +12,7 @@ from orchestrator.run.deck import render
 from orchestrator.run.runspec import build_specs
 from orchestrator.sweep import launcher as sweep_module
 from orchestrator.workflow.load import load_workflow
-from tests.unit.test_fidelity import CostTask, data
+from tests.unit.fidelity.test_fidelity import CostTask, data
 
 FRACTIONS = [(0.1, False), (0.2, False), (0.35, False), (0.5, True), (1.0, True), (2.0, True)]
 
