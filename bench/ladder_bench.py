@@ -1,5 +1,5 @@
 """Shared pieces of the issue-8 benchmarks: a smoke workflow with an explicit fidelity
-ladder, run through ``orchestrator.fidelity.ladder.run_ladder`` (so every run is cached in a
+ladder, run through ``orchestrator.fidelity.run.run_ladder`` (so every run is cached in a
 ledger and a rerun only redraws), and its report copied to bench/out/<name>/.
 
 Runs go to a scratch ledger (default /tmp/demcal-bench/<name>), never into the repo.
@@ -33,7 +33,7 @@ def rung(name: str, knob: str, reference: bool = False, **overrides) -> dict:
 
 def run(data: dict, name: str, seeds: int, *, out: Path | None = None, **ladder):
     """Run ``data`` with ``fidelity_ladder = ladder``; copy the report to bench/out/name/."""
-    from orchestrator.fidelity.ladder import run_ladder
+    from orchestrator.fidelity.run import run_ladder
 
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
     data = {**data, "fidelity_ladder": ladder}

@@ -21,7 +21,8 @@ from orchestrator.calibrate.loop import Calibration
 from orchestrator.calibrate.loop import analyse as analyse_ledger
 from orchestrator.calibrate.loop import calibrate as calibrate_once
 from orchestrator.calibrate.objective import compare
-from orchestrator.fidelity.ladder import LadderReport, apply_recommendation, run_ladder
+from orchestrator.fidelity.report import LadderReport, apply_recommendation
+from orchestrator.fidelity.run import run_ladder
 from orchestrator.io import read_dump
 from orchestrator.layout import FINAL_DUMP, SIDE_VIEW_NAME
 from orchestrator.measures.image_aor import image_angle_of_repose, load_image

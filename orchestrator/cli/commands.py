@@ -465,7 +465,8 @@ def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt
     Writes OUT/fidelity/<experiment>/ (fidelity.csv, fidelity.json, charts); exits 130
     when stopped (rerun to resume: finished runs are cached in OUT's ledger).
     """
-    from orchestrator.fidelity.ladder import apply_recommendation, run_ladder
+    from orchestrator.fidelity.report import apply_recommendation
+    from orchestrator.fidelity.run import run_ladder
 
     update, close = _rounds_bar()
     try:

@@ -13,16 +13,16 @@ import yaml
 
 from orchestrator.cli.commands import main
 from orchestrator.errors import ConfigError
+from orchestrator.fidelity.judge import summarise
 from orchestrator.fidelity.ladder import (
     Rung,
-    apply_recommendation,
     default_rungs,
     ladder_rungs,
     reference_rung,
-    run_ladder,
     rung_workflow,
-    summarise,
 )
+from orchestrator.fidelity.report import apply_recommendation
+from orchestrator.fidelity.run import run_ladder
 from orchestrator.run.pipeline import RunResult
 from orchestrator.run.worker import Outcome
 from orchestrator.sweep import launcher as sweep_module

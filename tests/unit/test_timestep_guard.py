@@ -5,7 +5,7 @@ What LIGGGHTS does past the guard is measured in bench/timestep.py (bench/README
 import pytest
 
 from orchestrator.errors import ConfigError
-from orchestrator.fidelity.ladder import run_ladder
+from orchestrator.fidelity.run import run_ladder
 from orchestrator.inputs.derived import rayleigh_time
 from orchestrator.layout import DECK_NAME
 from orchestrator.run.deck import render

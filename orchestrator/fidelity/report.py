@@ -1,0 +1,233 @@
+"""The ladder's report: the terminal summary, fidelity.csv, fidelity.json, the charts, and
+the workflow copy with the recommendation applied."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from orchestrator.experiments.base import GENERIC_MEASURES
+from orchestrator.fidelity.plots import plot_measure_vs_knob, plot_runtime_deviation
+from orchestrator.layout import FIDELITY_DIR, FIDELITY_SUMMARY, FIDELITY_TABLE
+from orchestrator.workflow.schema import apply_override, load_workflow, override_item
+
+
+@dataclass
+class LadderReport:
+    """What a ladder measured and what it recommends."""
+
+    workflow: str
+    experiment: str
+    kind: str
+    seeds: int
+    out_dir: Path
+    table: pd.DataFrame
+    judged: dict[str, dict[str, Any]]
+    knobs: dict[str, dict[str, Any]]
+    combined: dict[str, Any]
+    #: measure -> bool, count or float
+    kinds: dict[str, str] = field(default_factory=dict)
+    #: rung -> its run directories (relative to ``out_dir``)
+    runs: dict[str, list[str]] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+    stopped: bool = False
+
+    @property
+    def report_dir(self) -> Path:
+        return self.out_dir / FIDELITY_DIR / self.experiment
+
+    @property
+    def recommended_overrides(self) -> dict[str, Any]:
+        return dict(self.combined.get("overrides", {}))
+
+    def to_json(self) -> dict[str, Any]:
+        return _plain(
+            {
+                "workflow": self.workflow,
+                "experiment": self.experiment,
+                "kind": self.kind,
+                "seeds": self.seeds,
+                "out_dir": str(self.out_dir),
+                "judged": self.judged,
+                "knobs": self.knobs,
+                "combined": self.combined,
+                "runs": self.runs,
+                "stopped": self.stopped,
+                "files": [str(p) for p in self.files],
+            }
+        )
+
+    def describe(self) -> str:
+        """The recommendation in a few lines, for the terminal."""
+        lines = [f"fidelity ladder of {self.experiment} ({self.kind}), {self.seeds} seed(s):"]
+        judged = [
+            f"{m} within {j['tolerance']:.3g} ({j['source']})"
+            if j["tolerance"] is not None
+            else f"{m} within {100 * j['relative']:g} % ({j['source']})"
+            for m, j in self.judged.items()
+        ]
+        lines.append(f"  judged: {', '.join(judged) or 'nothing'}")
+        for knob, k in self.knobs.items():
+            head = (
+                f"  {knob}: most faithful {k['reference']} ({_seconds(k['reference_runtime_s'])})"
+            )
+            if k["recommended"] is None:
+                lines.append(f"{head}; no recommendation: {k['reason']}")
+            elif k["recommended"] == k["reference"]:
+                lines.append(f"{head}; recommended: the most faithful rung itself")
+            else:
+                lines.append(
+                    f"{head}; recommended {k['recommended']} "
+                    f"({_seconds(k['recommended_runtime_s'])}, {k['speedup']:.2g}x faster; "
+                    f"measured wall times {k['wall_time_ratio']:.2g}x)"
+                )
+            lines.extend(f"    note: {note}" for note in k["notes"])
+        c = self.combined
+        if c.get("overrides"):
+            shown = ", ".join(
+                f"{p}={v:g}" if isinstance(v, float) else f"{p}={v}"
+                for p, v in c["overrides"].items()
+            )
+            lines.append(f"  recommended overrides: {shown}")
+        speedup = c.get("estimated_speedup")
+        if speedup is not None:
+            ratio = f"{speedup:.2g}x faster" if speedup >= 1 else f"{1 / speedup:.2g}x slower"
+            lines.append(
+                f"  combination: ~{ratio} than the workflow as given "
+                "(estimated from the rungs, knobs taken as independent)"
+            )
+        measured = c.get("measured")
+        if measured:
+            ratio = measured["speedup"]
+            cost = measured["ranked_by"].replace("_", " ")
+            cheaper = f"{ratio:.2g}x less" if ratio >= 1 else f"{1 / ratio:.2g}x more"
+            if measured["most_faithful"]:
+                verdict = "every knob's most faithful rung: the most faithful scene itself"
+            elif measured["acceptable"]:
+                verdict = "every judged measure within tolerance"
+            else:
+                verdict = "NOT within tolerance: apply knob by knob instead"
+            lines.append(
+                f"  combination run ({measured['complete']}/{measured['seeds']} complete): "
+                f"{cheaper} {cost} than the workflow as given; {verdict}"
+            )
+            for m, v in measured["measures"].items():
+                tol = "n/a" if v["tolerance"] is None else f"{v['tolerance']:.3g}"
+                lines.append(
+                    f"    {m}: {v['mean']:.4g}; the workflow as given differs by "
+                    f"{0.0 - v['offset_from_as_given']:+.3g} +- {v['offset_se']:.2g}"
+                    + (
+                        f" (the knobs one by one add up to {v['knobs_added'] + 0.0:+.3g})"
+                        if measured["most_faithful"]
+                        else f"; {v['deviation']:+.3g} +- {v['deviation_se']:.2g} from the "
+                        f"most faithful rungs (tolerance {tol})"
+                    )
+                )
+            lines.extend(f"    note: {note}" for note in measured["notes"])
+        lines.extend(f"  note: {note}" for note in c.get("notes", []))
+        if self.files:
+            lines.append(f"  report: {self.report_dir}")
+        return "\n".join(lines)
+
+
+def write_report(report: LadderReport) -> list[Path]:
+    """The CSV table, the JSON summary and the charts, under OUT/fidelity/<experiment>/."""
+
+    directory = report.report_dir
+    directory.mkdir(parents=True, exist_ok=True)
+    files = [directory / FIDELITY_TABLE]
+    report.table.to_csv(files[0], index=False)
+    floats = [m for m in report.judged if report.kinds.get(m) == "float"]
+    generic = [m for m in GENERIC_MEASURES if f"{m}_mean" in report.table]
+    for knob, group in report.table.groupby("knob", sort=False):
+        title = f"{report.experiment}: {knob}"
+        varying = [
+            m
+            for m in report.judged
+            if report.kinds.get(m) == "bool" and group[f"{m}_mean"].nunique() > 1
+        ]
+        charted = [*floats, *varying, *generic]
+        if floats:
+            files.append(
+                plot_runtime_deviation(
+                    group,
+                    floats,
+                    directory / f"runtime_vs_deviation_{knob}.png",
+                    title=title,
+                )
+            )
+        files.append(
+            plot_measure_vs_knob(
+                group,
+                charted,
+                directory / f"measures_vs_{knob}.png",
+                title=title,
+                knob=knob_label(group["overrides"], knob),
+            )
+        )
+    report.files = [*files, directory / FIDELITY_SUMMARY]
+    (directory / FIDELITY_SUMMARY).write_text(json.dumps(report.to_json(), indent=2))
+    return report.files
+
+
+#: Units of the knob values charted on the x axis, by the last part of the override path.
+KNOB_UNITS = {
+    "youngs_modulus": "Pa",
+    "timestep_fraction": "of the Rayleigh time",
+    "settle_velocity": "m/s",
+    "settle_max_time_s": "s",
+}
+
+
+def knob_label(overrides, knob: str) -> str:
+    """The x-axis label of a knob: the one path whose value its rungs vary, with its unit."""
+    rungs = [json.loads(text) for text in overrides]
+    paths = {p for r in rungs for p in r}
+    varying = [p for p in paths if len({json.dumps(r.get(p)) for r in rungs}) > 1]
+    if len(varying) != 1:
+        return knob
+    name = varying[0].rsplit(".", 1)[-1]
+    unit = KNOB_UNITS.get(name, "m/s" if name.endswith("_speed") else "")
+    return f"{name} [{unit}]" if unit else name
+
+
+def apply_recommendation(
+    source, report: LadderReport, path: Path, overrides: list[str] | None = None
+) -> Path:
+    """A copy of the workflow with the recommended overrides, written to ``path``."""
+    base = load_workflow(source, overrides)
+    data = base.model_dump(mode="json", exclude_unset=True)
+    for key, value in report.recommended_overrides.items():
+        apply_override(data, override_item(key, value, 0))
+    load_workflow(data)
+    header = (
+        f"# {base.name} with the fidelity demcal fidelity recommends for {report.experiment}\n"
+        f"# ({report.seeds} seeds per rung; see {report.report_dir}).\n"
+    )
+    path = Path(path)
+    path.write_text(header + yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _seconds(value: float | None) -> str:
+    return "n/a" if value is None or not math.isfinite(value) else f"{value:.1f} s"
+
+
+def _plain(value: Any) -> Any:
+    """JSON-safe: NaN becomes None, numpy scalars become Python numbers."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
