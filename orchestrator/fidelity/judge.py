@@ -1,4 +1,4 @@
-"""Judging each rung against its knob's most faithful rung, and recommending.
+"""Judging each rung against its knob's most faithful rung.
 
 Judged measures and their tolerances (the largest acceptable deviation from the most
 faithful rung, in the measure's unit): ``fidelity_ladder.tolerance`` first (``null``:
@@ -8,142 +8,113 @@ float measure (no targets, no tolerances), every float measure is judged at
 ``relative_tolerance`` (default 5 %) of the most faithful rung's mean. Counts and the
 generic ``max_overlap_ratio`` are reported, never judged (an overlap above 5 % of the
 radius makes a rung ineligible instead).
+
+A rung is within a tolerance only when the seeds resolve it: the deviation plus
+``confidence`` standard errors must fit. The calibration's bands (calibrate/analysis.py)
+do the opposite on purpose, widening by what is unknown so as not to exclude a point;
+here what is unknown must not make a cheaper rung look good, so the two do not share a
+test.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pandas as pd
-import yaml
 
 from orchestrator.experiments.base import GENERIC_MEASURES
-from orchestrator.fidelity.ladder import Rung, reference_rung
-from orchestrator.fidelity.report import LadderReport
+from orchestrator.fidelity.ladder import Rung
 from orchestrator.measures.overlap import OVERLAP_WARNING_RATIO
-from orchestrator.workflow.schema import FidelityLadderConfig, Workflow
+from orchestrator.workflow.schema import FidelityLadderConfig
+
+#: The costs a rung's runs are timed by, in the order of fidelity.csv.
+COSTS = ("wall_time_s", "loop_time_s", "particle_steps")
 
 
-def summarise(
-    rungs: list[Rung],
-    rows: dict[str, list[dict]],
-    workflows: dict[str, Workflow] | None,
-    *,
-    measures: dict[str, str],
-    targets: dict[str, float],
-    ladder: FidelityLadderConfig,
-    seeds: int,
-    as_given: set[str] = frozenset(),
-    experiment_index: int = 0,
-) -> LadderReport:
-    """The table, the judged measures and the per-knob recommendation (pure: ledger rows
-    in, no engine, no files)."""
+@dataclass(frozen=True)
+class SeedValues:
+    """What a rung's runs gave, seed by seed: the complete runs' costs and measures, and
+    how many runs failed in which way."""
 
-    values = {r.name: _values(rows.get(r.name, []), measures) for r in rungs}
-    kinds = _measure_kinds(measures, values)
-    judged = judged_measures(kinds, targets, ladder)
-    records, knobs = [], {}
-    groups: dict[str, list[Rung]] = {}
-    for rung in rungs:
-        groups.setdefault(rung.knob, []).append(rung)
-    for knob, group in groups.items():
-        reference = (
-            reference_rung(group, workflows)
-            if workflows is not None
-            else next((r for r in group if r.reference), group[-1])
+    complete: int
+    failures: dict[str, int]
+    wall_time_s: list[float]
+    loop_time_s: list[float]
+    particle_steps: list[float]
+    measures: dict[str, list]
+
+    @classmethod
+    def of(cls, rows: Sequence[Mapping[str, Any]], measures: Mapping[str, str]) -> SeedValues:
+        """From the rung's ledger rows; only numbers and booleans count as measures."""
+        complete = [r for r in rows if r["status"] == "complete"]
+        failures: dict[str, int] = {}
+        for r in rows:
+            if r["status"] != "complete":
+                kind = r.get("failure_kind") or r["status"]
+                failures[kind] = failures.get(kind, 0) + 1
+        per_measure: dict[str, list] = {m: [] for m in measures}
+        for r in complete:
+            for m in measures:
+                v = r["measures"].get(m)
+                if isinstance(v, bool | int | float):
+                    per_measure[m].append(v)
+        return cls(
+            complete=len(complete),
+            failures=failures,
+            wall_time_s=[r["wall_time_s"] for r in complete if r.get("wall_time_s") is not None],
+            loop_time_s=[r["loop_time_s"] for r in complete if r.get("loop_time_s") is not None],
+            particle_steps=[r["particle_steps"] for r in complete if "particle_steps" in r],
+            measures=per_measure,
         )
-        ref = values[reference.name]
-        knob_records = []
-        for rung in group:
-            mine = values[rung.name]
-            record = {
-                "knob": knob,
-                "rung": rung.name,
-                "value": rung.value,
-                "reference": rung is reference,
-                "as_given": rung.name in as_given,
-                "overrides": json.dumps(rung.overrides),
-                "seeds": seeds,
-                "complete": mine["complete"],
-                "failures": ", ".join(f"{k} x{n}" for k, n in sorted(mine["failures"].items())),
-                **_mean_std("wall_time_s", mine["wall_time_s"]),
-                **_mean_std("loop_time_s", mine["loop_time_s"]),
-                **_mean_std("particle_steps", mine["particle_steps"]),
-            }
-            within_all = mine["complete"] == seeds and seeds > 0
-            for m in kinds:
-                stats = _compare(mine["measures"][m], ref["measures"][m])
-                tolerance = _tolerance(judged.get(m), stats["reference_mean"])
-                within = _within(stats, tolerance, ladder.confidence)
-                record |= {
-                    f"{m}_mean": stats["mean"],
-                    f"{m}_std": stats["std"],
-                    f"{m}_deviation": stats["deviation"],
-                    f"{m}_deviation_se": stats["se"],
-                    f"{m}_tolerance": tolerance,
-                    f"{m}_within": within,
-                }
-                if m in judged and within is not True:
-                    within_all = False
-            overlaps = mine["measures"].get("max_overlap_ratio", [])
-            record["overlap_too_large"] = bool(overlaps) and max(overlaps) > OVERLAP_WARNING_RATIO
-            record["acceptable"] = within_all and not record["overlap_too_large"]
-            knob_records.append(record)
-        _add_runtime(knob_records)
-        _mark_pareto(knob_records, judged)
-        knobs[knob] = _recommend(knob_records, reference.name, judged)
-        for record in knob_records:
-            record["recommended"] = record["rung"] == knobs[knob]["recommended"]
-        records += knob_records
-    table = pd.DataFrame.from_records(records)
-    combined = _combine(rungs, knobs, records, judged, experiment_index)
-    return LadderReport(
-        workflow="",
-        experiment="",
-        kind="",
-        seeds=seeds,
-        out_dir=Path("."),
-        table=table,
-        judged=judged,
-        knobs=knobs,
-        combined=combined,
-        kinds=kinds,
-    )
+
+    @property
+    def failure_text(self) -> str:
+        return ", ".join(f"{kind} x{n}" for kind, n in sorted(self.failures.items()))
 
 
-def _values(rows: list[dict], measures: dict[str, str]) -> dict[str, Any]:
-    """Per-seed wall and loop times and measure values of a rung's complete runs."""
-    complete = [r for r in rows if r["status"] == "complete"]
-    failures: dict[str, int] = {}
-    for r in rows:
-        if r["status"] != "complete":
-            kind = r.get("failure_kind") or r["status"]
-            failures[kind] = failures.get(kind, 0) + 1
-    per_measure: dict[str, list] = {m: [] for m in measures}
-    for r in complete:
-        for m in measures:
-            v = r["measures"].get(m)
-            if isinstance(v, bool | int | float) and v is not None:
-                per_measure[m].append(v)
-    return {
-        "complete": len(complete),
-        "failures": failures,
-        "wall_time_s": [r["wall_time_s"] for r in complete if r.get("wall_time_s") is not None],
-        "loop_time_s": [r["loop_time_s"] for r in complete if r.get("loop_time_s") is not None],
-        "particle_steps": [r["particle_steps"] for r in complete if "particle_steps" in r],
-        "measures": per_measure,
-    }
+@dataclass(frozen=True)
+class Spread:
+    """Mean and seed spread (sample standard deviation) of a rung's values."""
+
+    mean: float
+    std: float
+
+    @classmethod
+    def of(cls, values: Sequence[float]) -> Spread:
+        array = np.asarray(values, dtype=float)
+        return cls(
+            float(array.mean()) if len(array) else math.nan,
+            float(array.std(ddof=1)) if len(array) > 1 else math.nan,
+        )
 
 
-def _measure_kinds(measures: dict[str, str], values: dict[str, dict]) -> dict[str, str]:
+@dataclass(frozen=True)
+class Judgement:
+    """How one measure is judged: an absolute tolerance, or ``relative`` times the most
+    faithful rung's mean; ``source`` says where the tolerance came from."""
+
+    tolerance: float | None
+    relative: float | None
+    source: str
+
+    def tolerance_at(self, reference_mean: float) -> float | None:
+        if self.tolerance is not None:
+            return float(self.tolerance)
+        return self.relative * abs(reference_mean) if math.isfinite(reference_mean) else None
+
+    def to_json(self) -> dict[str, Any]:
+        return {"tolerance": self.tolerance, "relative": self.relative, "source": self.source}
+
+
+def measure_kinds(measures: Mapping[str, str], values: Mapping[str, SeedValues]) -> dict[str, str]:
     """``bool``, ``count`` (integers: scene sizes) or ``float`` for every measure seen."""
     kinds = {}
     for m, unit in measures.items():
-        seen = [v for rung in values.values() for v in rung["measures"][m]]
+        seen = [v for rung in values.values() for v in rung.measures[m]]
         if not seen:
             continue
         if unit == "bool" or all(isinstance(v, bool) for v in seen):
@@ -156,317 +127,263 @@ def _measure_kinds(measures: dict[str, str], values: dict[str, dict]) -> dict[st
 
 
 def judged_measures(
-    kinds: dict[str, str], targets: dict[str, float], ladder: FidelityLadderConfig
-) -> dict[str, dict[str, Any]]:
-    """measure -> {tolerance (absolute, or None with ``relative``), source}."""
-    judged: dict[str, dict[str, Any]] = {}
+    kinds: Mapping[str, str], targets: Mapping[str, float], ladder: FidelityLadderConfig
+) -> dict[str, Judgement]:
+    """The measures that decide a recommendation, each with its tolerance (module
+    docstring)."""
+    judged: dict[str, Judgement] = {}
     for m, kind in kinds.items():
         if m in ladder.tolerance:
             if ladder.tolerance[m] is not None:
-                judged[m] = {"tolerance": ladder.tolerance[m], "relative": None, "source": "ladder"}
+                judged[m] = Judgement(ladder.tolerance[m], None, "ladder")
         elif m in targets:
-            judged[m] = {"tolerance": targets[m], "relative": None, "source": "target error"}
+            judged[m] = Judgement(targets[m], None, "target error")
         elif kind == "bool":
-            judged[m] = {"tolerance": 0.0, "relative": None, "source": "must agree"}
+            judged[m] = Judgement(0.0, None, "must agree")
     if not any(kinds.get(m) == "float" for m in judged):
         for m, kind in kinds.items():
             if kind == "float" and m not in ladder.tolerance and m not in GENERIC_MEASURES:
-                judged[m] = {
-                    "tolerance": None,
-                    "relative": ladder.relative_tolerance,
-                    "source": "relative",
-                }
+                judged[m] = Judgement(None, ladder.relative_tolerance, "relative")
     return judged
 
 
-def _within(stats: dict[str, float], tolerance: float | None, confidence: float) -> bool | None:
+@dataclass(frozen=True)
+class Difference:
+    """One measure's seeds against the reference's: both means, the seed spread, and the
+    deviation of the means with its standard error (0 when the seeds are the same runs)."""
+
+    mean: float
+    std: float
+    reference_mean: float
+    deviation: float
+    se: float
+
+    @classmethod
+    def of(cls, mine: Sequence[float], reference: Sequence[float]) -> Difference:
+        a = np.asarray(mine, dtype=float)
+        b = np.asarray(reference, dtype=float)
+        mean = float(a.mean()) if len(a) else math.nan
+        ref_mean = float(b.mean()) if len(b) else math.nan
+        var_a = a.var(ddof=1) / len(a) if len(a) > 1 else math.nan
+        var_b = b.var(ddof=1) / len(b) if len(b) > 1 else math.nan
+        same = len(a) == len(b) and np.array_equal(a, b)
+        return cls(
+            mean=mean,
+            std=float(a.std(ddof=1)) if len(a) > 1 else math.nan,
+            reference_mean=ref_mean,
+            deviation=0.0 if same else mean - ref_mean,
+            se=0.0 if same else float(math.sqrt(var_a + var_b)),
+        )
+
+
+def within(deviation: float, se: float, tolerance: float | None, confidence: float) -> bool | None:
     """|deviation| + confidence x its standard error <= tolerance (None: not judged).
 
     A deviation whose standard error exceeds the tolerance is not resolved by the seeds:
     it may be within by chance, so it is not."""
-    if tolerance is None or not math.isfinite(stats["deviation"]):
+    if tolerance is None or not math.isfinite(deviation):
         return None
-    if math.isfinite(stats["se"]) and stats["se"] > tolerance:
+    if math.isfinite(se) and se > tolerance:
         return False
     margin = 0.0
     if confidence > 0:
-        if not math.isfinite(stats["se"]):
+        if not math.isfinite(se):
             return False  # one seed: no standard error to be confident with
-        margin = confidence * stats["se"]
-    return bool(abs(stats["deviation"]) + margin <= tolerance)
+        margin = confidence * se
+    return bool(abs(deviation) + margin <= tolerance)
 
 
-def _tolerance(judge: dict | None, reference_mean: float) -> float | None:
-    if judge is None:
-        return None
-    if judge["tolerance"] is not None:
-        return float(judge["tolerance"])
-    return judge["relative"] * abs(reference_mean) if math.isfinite(reference_mean) else None
+@dataclass(frozen=True)
+class MeasureDeviation:
+    """One measure of one rung against its knob's most faithful rung: mean and seed
+    spread, deviation with standard error, the tolerance (None: not judged) and whether
+    the deviation is within it."""
+
+    measure: str
+    mean: float
+    std: float
+    deviation: float
+    deviation_se: float
+    tolerance: float | None
+    within: bool | None
+
+    @classmethod
+    def judge(
+        cls,
+        measure: str,
+        difference: Difference,
+        judgement: Judgement | None,
+        confidence: float,
+    ) -> MeasureDeviation:
+        tolerance = judgement.tolerance_at(difference.reference_mean) if judgement else None
+        return cls(
+            measure,
+            difference.mean,
+            difference.std,
+            difference.deviation,
+            difference.se,
+            tolerance,
+            within(difference.deviation, difference.se, tolerance, confidence),
+        )
+
+    @property
+    def unresolved(self) -> bool:
+        """The seed noise of the deviation exceeds the tolerance: more seeds are needed."""
+        return self.tolerance is not None and self.deviation_se > self.tolerance
+
+    @property
+    def near_tolerance(self) -> bool:
+        """Within two standard errors of the tolerance: more seeds could decide it."""
+        return (
+            self.tolerance is not None
+            and abs(self.deviation) - 2 * self.deviation_se <= self.tolerance
+        )
+
+    def shown(self) -> str:
+        return f"{self.measure} {self.deviation:+.3g} +- {self.deviation_se:.2g}"
+
+    def columns(self) -> dict[str, Any]:
+        m = self.measure
+        return {
+            f"{m}_mean": self.mean,
+            f"{m}_std": self.std,
+            f"{m}_deviation": self.deviation,
+            f"{m}_deviation_se": self.deviation_se,
+            f"{m}_tolerance": self.tolerance,
+            f"{m}_within": self.within,
+        }
 
 
-def _mean_std(name: str, values: list) -> dict[str, float]:
-    array = np.asarray(values, dtype=float)
-    return {
-        f"{name}_mean": float(array.mean()) if len(array) else math.nan,
-        f"{name}_std": float(array.std(ddof=1)) if len(array) > 1 else math.nan,
+@dataclass
+class RungSummary:
+    """One rung of a knob as fidelity.csv shows it: its costs, every measure against the
+    knob's most faithful rung, and whether it may be recommended (``acceptable``: all
+    seeds complete, every judged measure within, no overlap too large)."""
+
+    knob: str
+    rung: str
+    value: float | None
+    reference: bool
+    as_given: bool
+    overrides: dict[str, Any]
+    seeds: int
+    complete: int
+    failures: str
+    wall_time_s: Spread
+    loop_time_s: Spread
+    particle_steps: Spread
+    measures: dict[str, MeasureDeviation]
+    overlap_too_large: bool
+    acceptable: bool
+    #: Engine work at the knob's mean throughput (``add_runtime``).
+    runtime_s: float = math.nan
+    #: judged measure -> no other rung of the knob is both faster and closer
+    pareto: dict[str, bool] = field(default_factory=dict)
+    recommended: bool = False
+
+    def cost(self, name: str) -> float:
+        """The mean of one of ``COSTS``."""
+        return getattr(self, name).mean
+
+    def row(self) -> dict[str, Any]:
+        """The fidelity.csv row."""
+        row: dict[str, Any] = {
+            "knob": self.knob,
+            "rung": self.rung,
+            "value": self.value,
+            "reference": self.reference,
+            "as_given": self.as_given,
+            "overrides": json.dumps(self.overrides),
+            "seeds": self.seeds,
+            "complete": self.complete,
+            "failures": self.failures,
+        }
+        for name in COSTS:
+            spread = getattr(self, name)
+            row |= {f"{name}_mean": spread.mean, f"{name}_std": spread.std}
+        for deviation in self.measures.values():
+            row |= deviation.columns()
+        row |= {
+            "overlap_too_large": self.overlap_too_large,
+            "acceptable": self.acceptable,
+            "runtime_s": self.runtime_s,
+        }
+        row |= {f"{m}_pareto": front for m, front in self.pareto.items()}
+        row["recommended"] = self.recommended
+        return row
+
+
+def summarise_rung(
+    knob: str,
+    rung: Rung,
+    values: SeedValues,
+    reference: SeedValues,
+    *,
+    is_reference: bool,
+    as_given: bool,
+    kinds: Mapping[str, str],
+    judged: Mapping[str, Judgement],
+    seeds: int,
+    confidence: float,
+) -> RungSummary:
+    """One rung against the knob's most faithful rung's values."""
+    measures = {
+        m: MeasureDeviation.judge(
+            m,
+            Difference.of(values.measures[m], reference.measures[m]),
+            judged.get(m),
+            confidence,
+        )
+        for m in kinds
     }
+    all_within = all(measures[m].within is True for m in judged)
+    overlaps = values.measures.get("max_overlap_ratio", [])
+    overlap_too_large = bool(overlaps) and max(overlaps) > OVERLAP_WARNING_RATIO
+    return RungSummary(
+        knob=knob,
+        rung=rung.name,
+        value=rung.value,
+        reference=is_reference,
+        as_given=as_given,
+        overrides=rung.overrides,
+        seeds=seeds,
+        complete=values.complete,
+        failures=values.failure_text,
+        wall_time_s=Spread.of(values.wall_time_s),
+        loop_time_s=Spread.of(values.loop_time_s),
+        particle_steps=Spread.of(values.particle_steps),
+        measures=measures,
+        overlap_too_large=overlap_too_large,
+        acceptable=values.complete == seeds and seeds > 0 and all_within and not overlap_too_large,
+    )
 
 
-def _compare(mine: list, reference: list) -> dict[str, float]:
-    """Mean, seed spread, deviation from the reference mean and its standard error."""
-    a = np.asarray(mine, dtype=float)
-    b = np.asarray(reference, dtype=float)
-    mean = float(a.mean()) if len(a) else math.nan
-    ref_mean = float(b.mean()) if len(b) else math.nan
-    var_a = a.var(ddof=1) / len(a) if len(a) > 1 else math.nan
-    var_b = b.var(ddof=1) / len(b) if len(b) > 1 else math.nan
-    same = len(a) == len(b) and np.array_equal(a, b)
-    return {
-        "mean": mean,
-        "std": float(a.std(ddof=1)) if len(a) > 1 else math.nan,
-        "reference_mean": ref_mean,
-        "deviation": 0.0 if same else mean - ref_mean,
-        "se": 0.0 if same else float(math.sqrt(var_a + var_b)),
-    }
-
-
-def _add_runtime(records: list[dict]) -> None:
+def add_runtime(summaries: Sequence[RungSummary]) -> None:
     """``runtime_s``: each rung's engine work at the knob's mean throughput (total wall
     time over total particle-steps), so that rungs compare at equal machine load; the
     measured wall time where particle-steps are unknown."""
-    known = [r for r in records if r["complete"] and math.isfinite(r["particle_steps_mean"])]
-    if known and all(math.isfinite(r["wall_time_s_mean"]) for r in known):
-        seconds_per_step = sum(r["wall_time_s_mean"] for r in known) / sum(
-            r["particle_steps_mean"] for r in known
+    known = [s for s in summaries if s.complete and math.isfinite(s.particle_steps.mean)]
+    if known and all(math.isfinite(s.wall_time_s.mean) for s in known):
+        seconds_per_step = sum(s.wall_time_s.mean for s in known) / sum(
+            s.particle_steps.mean for s in known
         )
-        for r in records:
-            r["runtime_s"] = r["particle_steps_mean"] * seconds_per_step
+        for s in summaries:
+            s.runtime_s = s.particle_steps.mean * seconds_per_step
     else:
-        for r in records:
-            r["runtime_s"] = r["wall_time_s_mean"]
+        for s in summaries:
+            s.runtime_s = s.wall_time_s.mean
 
 
-def _mark_pareto(records: list[dict], judged: dict) -> None:
-    """``<measure>_pareto``: no other rung of the knob is both faster and closer."""
+def mark_pareto(summaries: Sequence[RungSummary], judged: Mapping[str, Judgement]) -> None:
+    """``pareto``: per judged measure, no other rung of the knob is both faster and closer."""
     for m in judged:
         points = [
-            (r["runtime_s"], abs(r[f"{m}_deviation"]))
-            if r["complete"] and math.isfinite(r[f"{m}_deviation"])
+            (s.runtime_s, abs(s.measures[m].deviation))
+            if s.complete and math.isfinite(s.measures[m].deviation)
             else None
-            for r in records
+            for s in summaries
         ]
-        for r, p in zip(records, points, strict=True):
-            r[f"{m}_pareto"] = p is not None and not any(
+        for s, p in zip(summaries, points, strict=True):
+            s.pareto[m] = p is not None and not any(
                 q is not None and q[0] <= p[0] and q[1] <= p[1] and q != p for q in points
             )
-
-
-def _recommend(records: list[dict], reference: str, judged: dict) -> dict[str, Any]:
-    ref = next(r for r in records if r["rung"] == reference)
-    out = {
-        "reference": reference,
-        "reference_wall_time_s": ref["wall_time_s_mean"],
-        "reference_runtime_s": ref["runtime_s"],
-        "recommended": None,
-        "recommended_wall_time_s": None,
-        "speedup": None,
-        "reason": "",
-        "notes": [],
-    }
-    if not ref["acceptable"]:
-        out["reason"] = (
-            f"the most faithful rung {reference} is itself not usable "
-            f"({ref['complete']}/{ref['seeds']} complete"
-            + (f"; {ref['failures']}" if ref["failures"] else "")
-            + ("; overlap_too_large" if ref["overlap_too_large"] else "")
-            + ")"
-        )
-        return out
-    best, cost = cheapest(records)
-    out |= {
-        "recommended": best["rung"],
-        "recommended_wall_time_s": best["wall_time_s_mean"],
-        "recommended_runtime_s": best["runtime_s"],
-        "speedup": ref["runtime_s"] / best["runtime_s"],
-        "wall_time_ratio": ref["wall_time_s_mean"] / best["wall_time_s_mean"],
-        "work_ratio": ref[cost] / best[cost],
-        "ranked_by": cost.removesuffix("_mean"),
-        "recommended_overrides": json.loads(best["overrides"]),
-        "as_given_wall_time_s": next(
-            (r["wall_time_s_mean"] for r in records if r["as_given"]), None
-        ),
-        "as_given_cost_ratio": next((r[cost] / best[cost] for r in records if r["as_given"]), None),
-        "deviations": {m: best[f"{m}_deviation"] for m in judged},
-    }
-    for r in records:
-        if r["complete"] < r["seeds"]:
-            out["notes"].append(
-                f"{r['rung']}: {r['complete']}/{r['seeds']} complete ({r['failures']})"
-            )
-        elif r["overlap_too_large"]:
-            out["notes"].append(f"{r['rung']}: overlap_too_large, not eligible")
-        elif not r["acceptable"]:
-            noisy = [
-                f"{m} {r[f'{m}_deviation']:+.3g} +- {r[f'{m}_deviation_se']:.2g}"
-                for m in judged
-                if r[f"{m}_tolerance"] is not None
-                and r[f"{m}_deviation_se"] > r[f"{m}_tolerance"]
-                and abs(r[f"{m}_deviation"]) - 2 * r[f"{m}_deviation_se"] <= r[f"{m}_tolerance"]
-            ]
-            if noisy:
-                out["notes"].append(
-                    f"{r['rung']}: not resolved, the seed noise of its deviation exceeds the "
-                    f"tolerance ({'; '.join(noisy)}); more seeds are needed to tell it from "
-                    "the most faithful rung"
-                )
-                continue
-            unresolved = [
-                f"{m} {r[f'{m}_deviation']:+.3g} +- {r[f'{m}_deviation_se']:.2g}"
-                for m in judged
-                if r[f"{m}_within"] is False
-                and r[f"{m}_tolerance"] is not None
-                and abs(r[f"{m}_deviation"]) - 2 * r[f"{m}_deviation_se"] <= r[f"{m}_tolerance"]
-            ]
-            if unresolved:
-                out["notes"].append(
-                    f"{r['rung']}: rejected, but within two standard errors of the tolerance "
-                    f"({'; '.join(unresolved)}): more seeds would tell"
-                )
-    return out
-
-
-#: Rungs whose cost differs by less than this fraction count as equally cheap.
-COST_TIE = 0.01
-
-
-def cheapest(records: list[dict]) -> tuple[dict, str]:
-    """The acceptable rung of least engine work (particle-steps: the same whatever the
-    machine's load; wall time when unknown). Equally cheap rungs go to the most faithful,
-    then to the workflow as given, then to the least wall time. Returns the rung's record
-    and the cost column used."""
-    eligible = [r for r in records if r["acceptable"]]
-    cost = "particle_steps_mean" if _known(eligible, "particle_steps_mean") else "wall_time_s_mean"
-    least = min(r[cost] for r in eligible)
-    tied = [r for r in eligible if r[cost] <= least * (1 + COST_TIE)]
-    best = min(tied, key=lambda r: (not r["reference"], not r["as_given"], r["wall_time_s_mean"]))
-    return best, cost
-
-
-def _known(records: list[dict], column: str) -> bool:
-    return bool(records) and all(math.isfinite(_number(r.get(column))) for r in records)
-
-
-def _number(value) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _combine(rungs, knobs, records, judged, experiment_index: int) -> dict[str, Any]:
-    """The recommended rungs of all knobs together, with an estimate of what the
-    combination deviates (the knobs' deviations added) and saves (the product of each
-    knob's cost ratio, as-given over recommended, in the ranked cost); it is not run."""
-    by_name = {r.name: r for r in rungs}
-    overrides: dict[str, Any] = {}
-    notes = []
-    for knob, k in knobs.items():
-        if k["recommended"] is None:
-            notes.append(f"{knob}: no recommendation, left as the workflow gives it")
-            continue
-        for item in by_name[k["recommended"]].items(experiment_index):
-            path, _, raw = item.partition("=")
-            value = yaml.safe_load(raw)
-            if path in overrides and overrides[path] != value:
-                notes.append(f"{path}: knobs disagree ({overrides[path]} vs {value}); {knob} wins")
-            overrides[path] = value
-    speedup = 1.0
-    for k in knobs.values():
-        if k["recommended"] is None or not k.get("as_given_cost_ratio"):
-            speedup = None
-            break
-        speedup *= k["as_given_cost_ratio"]
-    deviation = {}
-    for m in judged:
-        parts = [
-            r[f"{m}_deviation"]
-            for r in records
-            if r["recommended"] and math.isfinite(r[f"{m}_deviation"])
-        ]
-        deviation[m] = float(sum(parts)) if parts else math.nan
-    return {
-        "overrides": overrides,
-        "estimated_speedup": speedup,
-        "estimated_deviation": deviation,
-        "notes": notes,
-    }
-
-
-def measure_combination(
-    combined: dict[str, Any],
-    as_given: dict[str, Any],
-    report: LadderReport,
-    *,
-    ladder: FidelityLadderConfig,
-) -> dict[str, Any]:
-    """What the ``combined`` rung measured against the workflow as given (both from
-    ``_values``): cost ratio, and per judged measure the deviation from the most faithful
-    rungs, i.e. the combination's offset from the workflow as given plus, for every knob,
-    the as-given rung's deviation from that knob's most faithful rung (pure). When every
-    knob recommends its most faithful rung, the combination is the most faithful scene
-    itself: its deviation is 0, and the sum says how far the knobs' effects add up."""
-    seeds = report.seeds
-    faithful = all(k["recommended"] == k["reference"] for k in report.knobs.values())
-    table = report.table
-    given_rows = table[table["as_given"]] if "as_given" in table else table.iloc[0:0]
-    out: dict[str, Any] = {"complete": combined["complete"], "seeds": seeds, "measures": {}}
-    cost_key = (
-        "particle_steps"
-        if combined["particle_steps"] and as_given["particle_steps"]
-        else ("wall_time_s")
-    )
-    cost = {
-        k: float(np.mean(v[cost_key])) if v[cost_key] else math.nan
-        for k, v in (("combined", combined), ("as_given", as_given))
-    }
-    out["speedup"] = cost["as_given"] / cost["combined"] if cost["combined"] else math.nan
-    out["ranked_by"] = cost_key
-    walls = [
-        np.mean(v["wall_time_s"]) if v["wall_time_s"] else math.nan for v in (combined, as_given)
-    ]
-    out["wall_time_s"], out["as_given_wall_time_s"] = map(float, walls)
-    out["most_faithful"] = faithful
-    acceptable = combined["complete"] == seeds and seeds > 0
-    notes = []
-    for m, judge in report.judged.items():
-        offset = _compare(combined["measures"].get(m, []), as_given["measures"].get(m, []))
-        deviation, variance = offset["deviation"], offset["se"] ** 2
-        for knob in report.knobs:
-            mine = given_rows[given_rows["knob"] == knob]
-            if mine.empty:
-                notes.append(
-                    f"{knob}: no rung is the workflow as given; its deviation is not counted"
-                )
-                continue
-            deviation += float(mine[f"{m}_deviation"].iloc[0])
-            variance += float(mine[f"{m}_deviation_se"].iloc[0]) ** 2
-        stats = {"deviation": deviation, "se": math.sqrt(variance)}
-        tolerance = _tolerance(judge, offset["reference_mean"])
-        if faithful:
-            stats = {"deviation": 0.0, "se": 0.0}
-        within = _within(stats, tolerance, ladder.confidence)
-        out["measures"][m] = {
-            "mean": offset["mean"],
-            "std": offset["std"],
-            "offset_from_as_given": offset["deviation"],
-            "offset_se": offset["se"],
-            "knobs_added": deviation - offset["deviation"],
-            "deviation": stats["deviation"],
-            "deviation_se": stats["se"],
-            "tolerance": tolerance,
-            "within": within,
-        }
-        acceptable &= within is not False
-    out["acceptable"] = bool(acceptable)
-    out["notes"] = sorted(set(notes))
-    return out

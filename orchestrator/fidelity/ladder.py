@@ -1,14 +1,8 @@
-"""Speed against accuracy: run a ladder of fidelities and pick the cheapest that answers.
+"""The ladder: knobs and their rungs, i.e. what a fidelity ladder runs.
 
-DEM practice makes calibration affordable by modelling less: fewer particles, softer
-particles, a longer time step, a looser settle criterion, a faster rig (chapter §1.5.2,
-§1.5.5, Table 1.1). Each reduction costs accuracy somewhere, so demcal measures the
-trade instead of guessing it (issue 8). A *rung* is a set of overrides by dotted path on
-the workflow (``experiments.0.geometry.particles=300``); every rung runs with several
-seeds through the sweep machinery (so runs are cached in the ledger), and is compared
-with the most faithful rung of its *knob*. The recommendation is, per knob, the cheapest
-rung (mean wall time) whose every judged measure lies within its tolerance of the most
-faithful rung, with all seeds complete and no ``overlap_too_large``.
+A *rung* is a set of overrides by dotted path on the workflow
+(``experiments.0.geometry.particles=300``) in one *knob*; each knob has a most faithful
+rung the others are compared with.
 
 Default ladders, used when the workflow has no ``fidelity_ladder.rungs`` (one knob at a
 time, everything else as the workflow gives it):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,26 +15,34 @@ import pandas as pd
 import yaml
 
 from orchestrator.experiments.base import GENERIC_MEASURES
+from orchestrator.fidelity.combination import CombinationRun
+from orchestrator.fidelity.judge import SeedValues
+from orchestrator.fidelity.ladder import Rung
 from orchestrator.fidelity.plots import plot_measure_vs_knob, plot_runtime_deviation
+from orchestrator.fidelity.recommend import LadderJudgement, judge_ladder
 from orchestrator.layout import FIDELITY_DIR, FIDELITY_SUMMARY, FIDELITY_TABLE
-from orchestrator.workflow.schema import apply_override, load_workflow, override_item
+from orchestrator.workflow.schema import (
+    FidelityLadderConfig,
+    Workflow,
+    apply_override,
+    load_workflow,
+    override_item,
+)
 
 
 @dataclass
 class LadderReport:
-    """What a ladder measured and what it recommends."""
+    """What a ladder measured and what it recommends. ``judged``, ``knobs`` and
+    ``combined`` are the judgement as fidelity.json spells it."""
 
     workflow: str
     experiment: str
     kind: str
     seeds: int
     out_dir: Path
-    table: pd.DataFrame
-    judged: dict[str, dict[str, Any]]
-    knobs: dict[str, dict[str, Any]]
-    combined: dict[str, Any]
-    #: measure -> bool, count or float
-    kinds: dict[str, str] = field(default_factory=dict)
+    judgement: LadderJudgement
+    #: What the combination of every knob's recommendation measured, once run.
+    combination_run: CombinationRun | None = None
     #: rung -> its run directories (relative to ``out_dir``)
     runs: dict[str, list[str]] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
@@ -44,8 +53,31 @@ class LadderReport:
         return self.out_dir / FIDELITY_DIR / self.experiment
 
     @property
+    def table(self) -> pd.DataFrame:
+        return self.judgement.table
+
+    @property
+    def kinds(self) -> dict[str, str]:
+        return self.judgement.kinds
+
+    @property
+    def judged(self) -> dict[str, dict[str, Any]]:
+        return {m: j.to_json() for m, j in self.judgement.judgements.items()}
+
+    @property
+    def knobs(self) -> dict[str, dict[str, Any]]:
+        return {knob: k.to_json() for knob, k in self.judgement.knobs.items()}
+
+    @property
+    def combined(self) -> dict[str, Any]:
+        combined = self.judgement.combination.to_json()
+        if self.combination_run is not None:
+            combined["measured"] = self.combination_run.to_json()
+        return combined
+
+    @property
     def recommended_overrides(self) -> dict[str, Any]:
-        return dict(self.combined.get("overrides", {}))
+        return dict(self.judgement.combination.overrides)
 
     def to_json(self) -> dict[str, Any]:
         return _plain(
@@ -68,91 +100,119 @@ class LadderReport:
         """The recommendation in a few lines, for the terminal."""
         lines = [f"fidelity ladder of {self.experiment} ({self.kind}), {self.seeds} seed(s):"]
         judged = [
-            f"{m} within {j['tolerance']:.3g} ({j['source']})"
-            if j["tolerance"] is not None
-            else f"{m} within {100 * j['relative']:g} % ({j['source']})"
-            for m, j in self.judged.items()
+            f"{m} within {j.tolerance:.3g} ({j.source})"
+            if j.tolerance is not None
+            else f"{m} within {100 * j.relative:g} % ({j.source})"
+            for m, j in self.judgement.judgements.items()
         ]
         lines.append(f"  judged: {', '.join(judged) or 'nothing'}")
-        for knob, k in self.knobs.items():
-            head = (
-                f"  {knob}: most faithful {k['reference']} ({_seconds(k['reference_runtime_s'])})"
-            )
-            if k["recommended"] is None:
-                lines.append(f"{head}; no recommendation: {k['reason']}")
-            elif k["recommended"] == k["reference"]:
+        for knob, k in self.judgement.knobs.items():
+            head = f"  {knob}: most faithful {k.reference} ({_seconds(k.reference_runtime_s)})"
+            if k.recommended is None:
+                lines.append(f"{head}; no recommendation: {k.reason}")
+            elif k.recommended == k.reference:
                 lines.append(f"{head}; recommended: the most faithful rung itself")
             else:
                 lines.append(
-                    f"{head}; recommended {k['recommended']} "
-                    f"({_seconds(k['recommended_runtime_s'])}, {k['speedup']:.2g}x faster; "
-                    f"measured wall times {k['wall_time_ratio']:.2g}x)"
+                    f"{head}; recommended {k.recommended} "
+                    f"({_seconds(k.recommended_runtime_s)}, {k.speedup:.2g}x faster; "
+                    f"measured wall times {k.wall_time_ratio:.2g}x)"
                 )
-            lines.extend(f"    note: {note}" for note in k["notes"])
-        c = self.combined
-        if c.get("overrides"):
+            lines.extend(f"    note: {note}" for note in k.notes)
+        c = self.judgement.combination
+        if c.overrides:
             shown = ", ".join(
-                f"{p}={v:g}" if isinstance(v, float) else f"{p}={v}"
-                for p, v in c["overrides"].items()
+                f"{p}={v:g}" if isinstance(v, float) else f"{p}={v}" for p, v in c.overrides.items()
             )
             lines.append(f"  recommended overrides: {shown}")
-        speedup = c.get("estimated_speedup")
-        if speedup is not None:
+        if c.estimated_speedup is not None:
+            speedup = c.estimated_speedup
             ratio = f"{speedup:.2g}x faster" if speedup >= 1 else f"{1 / speedup:.2g}x slower"
             lines.append(
                 f"  combination: ~{ratio} than the workflow as given "
                 "(estimated from the rungs, knobs taken as independent)"
             )
-        measured = c.get("measured")
-        if measured:
-            ratio = measured["speedup"]
-            cost = measured["ranked_by"].replace("_", " ")
-            cheaper = f"{ratio:.2g}x less" if ratio >= 1 else f"{1 / ratio:.2g}x more"
-            if measured["most_faithful"]:
-                verdict = "every knob's most faithful rung: the most faithful scene itself"
-            elif measured["acceptable"]:
-                verdict = "every judged measure within tolerance"
-            else:
-                verdict = "NOT within tolerance: apply knob by knob instead"
-            lines.append(
-                f"  combination run ({measured['complete']}/{measured['seeds']} complete): "
-                f"{cheaper} {cost} than the workflow as given; {verdict}"
-            )
-            for m, v in measured["measures"].items():
-                tol = "n/a" if v["tolerance"] is None else f"{v['tolerance']:.3g}"
-                lines.append(
-                    f"    {m}: {v['mean']:.4g}; the workflow as given differs by "
-                    f"{0.0 - v['offset_from_as_given']:+.3g} +- {v['offset_se']:.2g}"
-                    + (
-                        f" (the knobs one by one add up to {v['knobs_added'] + 0.0:+.3g})"
-                        if measured["most_faithful"]
-                        else f"; {v['deviation']:+.3g} +- {v['deviation_se']:.2g} from the "
-                        f"most faithful rungs (tolerance {tol})"
-                    )
-                )
-            lines.extend(f"    note: {note}" for note in measured["notes"])
-        lines.extend(f"  note: {note}" for note in c.get("notes", []))
+        if self.combination_run is not None:
+            lines.extend(_describe_run(self.combination_run))
+        lines.extend(f"  note: {note}" for note in c.notes)
         if self.files:
             lines.append(f"  report: {self.report_dir}")
         return "\n".join(lines)
 
 
+def _describe_run(measured: CombinationRun) -> list[str]:
+    """The lines on the combination run."""
+    ratio = measured.speedup
+    cost = measured.ranked_by.replace("_", " ")
+    cheaper = f"{ratio:.2g}x less" if ratio >= 1 else f"{1 / ratio:.2g}x more"
+    if measured.most_faithful:
+        verdict = "every knob's most faithful rung: the most faithful scene itself"
+    elif measured.acceptable:
+        verdict = "every judged measure within tolerance"
+    else:
+        verdict = "NOT within tolerance: apply knob by knob instead"
+    lines = [
+        f"  combination run ({measured.complete}/{measured.seeds} complete): "
+        f"{cheaper} {cost} than the workflow as given; {verdict}"
+    ]
+    for m, v in measured.measures.items():
+        tol = "n/a" if v.tolerance is None else f"{v.tolerance:.3g}"
+        lines.append(
+            f"    {m}: {v.mean:.4g}; the workflow as given differs by "
+            f"{0.0 - v.offset_from_as_given:+.3g} +- {v.offset_se:.2g}"
+            + (
+                f" (the knobs one by one add up to {v.knobs_added + 0.0:+.3g})"
+                if measured.most_faithful
+                else f"; {v.deviation:+.3g} +- {v.deviation_se:.2g} from the "
+                f"most faithful rungs (tolerance {tol})"
+            )
+        )
+    lines.extend(f"    note: {note}" for note in measured.notes)
+    return lines
+
+
+def summarise(
+    rungs: Sequence[Rung],
+    rows: Mapping[str, list[dict]],
+    workflows: Mapping[str, Workflow] | None,
+    *,
+    measures: Mapping[str, str],
+    targets: Mapping[str, float],
+    ladder: FidelityLadderConfig,
+    seeds: int,
+    as_given: set[str] = frozenset(),
+    experiment_index: int = 0,
+) -> LadderReport:
+    """The report of the rungs' ledger rows: table, judged measures, per-knob
+    recommendation and their combination, not yet run (pure: no engine, no files)."""
+    values = {r.name: SeedValues.of(rows.get(r.name, []), measures) for r in rungs}
+    judgement = judge_ladder(
+        rungs,
+        values,
+        workflows,
+        measures=measures,
+        targets=targets,
+        ladder=ladder,
+        seeds=seeds,
+        as_given=as_given,
+        experiment_index=experiment_index,
+    )
+    return LadderReport("", "", "", seeds, Path("."), judgement)
+
+
 def write_report(report: LadderReport) -> list[Path]:
     """The CSV table, the JSON summary and the charts, under OUT/fidelity/<experiment>/."""
-
     directory = report.report_dir
     directory.mkdir(parents=True, exist_ok=True)
     files = [directory / FIDELITY_TABLE]
-    report.table.to_csv(files[0], index=False)
-    floats = [m for m in report.judged if report.kinds.get(m) == "float"]
-    generic = [m for m in GENERIC_MEASURES if f"{m}_mean" in report.table]
-    for knob, group in report.table.groupby("knob", sort=False):
+    table = report.table
+    table.to_csv(files[0], index=False)
+    judged, kinds = report.judgement.judgements, report.kinds
+    floats = [m for m in judged if kinds.get(m) == "float"]
+    generic = [m for m in GENERIC_MEASURES if f"{m}_mean" in table]
+    for knob, group in table.groupby("knob", sort=False):
         title = f"{report.experiment}: {knob}"
-        varying = [
-            m
-            for m in report.judged
-            if report.kinds.get(m) == "bool" and group[f"{m}_mean"].nunique() > 1
-        ]
+        varying = [m for m in judged if kinds.get(m) == "bool" and group[f"{m}_mean"].nunique() > 1]
         charted = [*floats, *varying, *generic]
         if floats:
             files.append(

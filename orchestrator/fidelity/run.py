@@ -1,10 +1,6 @@
-"""Running a ladder: every rung through the sweep into one ledger, then the combination.
-
-With two knobs or more, the per-knob recommendations together are then *run* as one
-more rung, ``combined``, beside the workflow as given: its measured cost ratio, and its
-deviation from the most faithful rungs (its measured offset from the workflow as given
-plus the as-given rung's deviation in each knob), judged like a rung's. The knobs'
-interactions are thus measured, not assumed away.
+"""Running a ladder: every rung with several seeds through the sweep into one ledger (a
+rerun runs nothing twice), then, with two knobs or more, the per-knob recommendations
+together as one more rung, ``combined``, beside the workflow as given.
 """
 
 from __future__ import annotations
@@ -18,7 +14,8 @@ from pathlib import Path
 from orchestrator.errors import ReadError
 from orchestrator.experiments import get_experiment
 from orchestrator.experiments.base import GENERIC_MEASURES
-from orchestrator.fidelity.judge import _values, measure_combination, summarise
+from orchestrator.fidelity.combination import measure_combination
+from orchestrator.fidelity.judge import SeedValues
 from orchestrator.fidelity.ladder import (
     COMBINED,
     Rung,
@@ -27,7 +24,7 @@ from orchestrator.fidelity.ladder import (
     ladder_rungs,
     rung_workflow,
 )
-from orchestrator.fidelity.report import LadderReport, write_report
+from orchestrator.fidelity.report import LadderReport, summarise, write_report
 from orchestrator.io.enginelog import read_particle_steps
 from orchestrator.layout import LOG_NAME
 from orchestrator.sweep.launcher import Progress, plan, run_sweep
@@ -51,7 +48,6 @@ def run_ladder(
 ) -> LadderReport:
     """Run every rung of the workflow's ladder with ``seeds`` seeds into ``out``'s ledger
     (runs already there are not run again), summarise, recommend, write the report."""
-
     base = load_workflow(source, overrides)
     label = choose_experiment(base, experiment)
     config = ladder_config(base)
@@ -88,31 +84,34 @@ def run_ladder(
     _add_particle_steps(rows, out_dir)
     given = {r.name for r in rungs if {row["id"] for row in rows.get(r.name, [])} == as_given}
     config_experiment = base.experiment(label)
+    units = measure_units(config_experiment.kind)
     report = summarise(
         rungs,
         rows,
         workflows,
-        measures=measure_units(config_experiment.kind),
+        measures=units,
         targets={m: t.error for m, t in config_experiment.targets.items()},
         ladder=config,
         seeds=seeds,
         as_given=given,
         experiment_index=[e.label for e in base.experiments].index(label),
     )
-    if len(report.knobs) > 1 and report.combined.get("overrides") and not stop.is_set():
-        combined = Rung(COMBINED, COMBINED, report.combined["overrides"])
+    judgement = report.judgement
+    combination = judgement.combination
+    if len(judgement.knobs) > 1 and combination.overrides and not stop.is_set():
+        combined = Rung(COMBINED, COMBINED, combination.overrides)
         found = {
             name: run_rung(name, rung_workflow(base, rung, label))
             for name, rung in ((COMBINED, combined), ("as given", None))
         }
         _add_particle_steps(found, out_dir)
         rows[COMBINED] = found[COMBINED]
-        units = measure_units(config_experiment.kind)
-        report.combined["measured"] = measure_combination(
-            _values(found[COMBINED], units),
-            _values(found["as given"], units),
-            report,
-            ladder=config,
+        report.combination_run = measure_combination(
+            SeedValues.of(found[COMBINED], units),
+            SeedValues.of(found["as given"], units),
+            judgement,
+            seeds=seeds,
+            confidence=config.confidence,
         )
     report.workflow, report.experiment, report.kind = base.name, label, config_experiment.kind
     report.out_dir, report.stopped = out_dir, stopped

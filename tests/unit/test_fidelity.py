@@ -13,7 +13,6 @@ import yaml
 
 from orchestrator.cli.commands import main
 from orchestrator.errors import ConfigError
-from orchestrator.fidelity.judge import summarise
 from orchestrator.fidelity.ladder import (
     Rung,
     default_rungs,
@@ -21,7 +20,7 @@ from orchestrator.fidelity.ladder import (
     reference_rung,
     rung_workflow,
 )
-from orchestrator.fidelity.report import apply_recommendation
+from orchestrator.fidelity.report import apply_recommendation, summarise
 from orchestrator.fidelity.run import run_ladder
 from orchestrator.run.pipeline import RunResult
 from orchestrator.run.worker import Outcome
