@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from orchestrator.calibrate.density import DensitySolution
     from orchestrator.calibrate.loop import Calibration
-    from orchestrator.fidelity.ladder import LadderReport
+    from orchestrator.fidelity.report import LadderReport
     from orchestrator.run.pipeline import RunResult
     from orchestrator.stages import StagedCalibration
     from orchestrator.workflow.schema import Workflow

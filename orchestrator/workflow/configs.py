@@ -194,7 +194,7 @@ class StageConfig(Strict):
     max_runs: int = Field(4, ge=1, description="density solver runs at most")
 
 
-#: The knobs of the default fidelity ladders (orchestrator/fidelity.py documents them).
+#: The knobs of the default fidelity ladders (orchestrator/fidelity/ladder.py builds them).
 LADDER_KNOBS = (
     "particles",
     "youngs_modulus",

@@ -15,14 +15,13 @@ from orchestrator.cli.commands import main
 from orchestrator.errors import ConfigError
 from orchestrator.fidelity.ladder import (
     Rung,
-    apply_recommendation,
     default_rungs,
     ladder_rungs,
     reference_rung,
-    run_ladder,
     rung_workflow,
-    summarise,
 )
+from orchestrator.fidelity.report import apply_recommendation, summarise
+from orchestrator.fidelity.run import run_ladder
 from orchestrator.run.pipeline import RunResult
 from orchestrator.run.worker import Outcome
 from orchestrator.sweep import launcher as sweep_module
