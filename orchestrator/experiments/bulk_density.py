@@ -25,7 +25,7 @@ from orchestrator.experiments.base import (
     particles_across_warning,
     steps,
 )
-from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
+from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame

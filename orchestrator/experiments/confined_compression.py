@@ -19,8 +19,8 @@ from pydantic import Field, model_validator
 
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
-from orchestrator.experiments.cylinder_bed import bed_size, cylinder_bed
 from orchestrator.experiments.meshes import annulus, stl_text
+from orchestrator.experiments.sizing import bed_size, cylinder_bed
 from orchestrator.io.series import read_series
 from orchestrator.measures.compression import compression_curve
 

@@ -33,8 +33,8 @@ from orchestrator.experiments.base import (
     particles_across_warning,
     steps,
 )
-from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
 from orchestrator.experiments.meshes import box_sides, plate, rectangular_frame, stl_text
+from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.series import read_series
 from orchestrator.measures.shear import shear_test, yield_locus

@@ -32,9 +32,9 @@ from pydantic import Field
 
 from orchestrator.errors import MeasureError
 from orchestrator.experiments.base import Experiment, Geometry, Scene, free_fall_time, steps
-from orchestrator.experiments.lifting_cylinder import BED_PACKING
 from orchestrator.experiments.meshes import frustum, stl_text
 from orchestrator.experiments.sizing import (
+    BED_PACKING,
     SERIES_FILE,
     FrameSeries,
     across_warnings,

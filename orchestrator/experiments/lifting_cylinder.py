@@ -24,17 +24,13 @@ from orchestrator.experiments.base import (
     steps,
 )
 from orchestrator.experiments.meshes import open_cylinder, stl_text
+from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.layout import FINAL_DUMP
 from orchestrator.measures.aor import angle_of_repose
 
-#: Solid fractions used only to size the rig: the settled bed (poured spheres), and what
-#: the random insertion reaches reliably (insert/pack under-fills near 0.3, and split over
-#: two MPI ranks already at 0.25).
-BED_PACKING = 0.6
-INSERT_PACKING = 0.2
 MESH_FILE = "cylinder.stl"
 
 

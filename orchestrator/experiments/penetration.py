@@ -24,8 +24,8 @@ from orchestrator.experiments.base import (
     particles_across_warning,
     steps,
 )
-from orchestrator.experiments.cylinder_bed import bed_size, cylinder_bed
 from orchestrator.experiments.meshes import cone, open_cylinder, stl_text, translated
+from orchestrator.experiments.sizing import bed_size, cylinder_bed
 from orchestrator.io.series import read_series
 from orchestrator.measures.penetration import penetration_curve
 

@@ -31,6 +31,7 @@ from orchestrator.experiments.base import (
     steps,
 )
 from orchestrator.experiments.meshes import closed_drum, stl_text
+from orchestrator.experiments.sizing import BED_PACKING, DRUM_INSERT_PACKING
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump_frames
 from orchestrator.io.series import read_series
@@ -40,8 +41,6 @@ from orchestrator.measures.drum import (
     froude_number,
 )
 
-BED_PACKING = 0.6
-INSERT_PACKING = 0.25
 #: Chapter Table 1.2: the rolling regime in which the drum test should run.
 ROLLING_REGIME = (1.0e-4, 1.0e-2)
 MESH_FILE = "drum.stl"
@@ -124,11 +123,11 @@ class RotatingDrum(Experiment):
                 field="geometry.length" if fill_length <= 2 * r_max else "geometry.diameter",
             )
         solid = g.particles * mean_particle_volume(spec.material)
-        capacity = INSERT_PACKING * math.pi * fill_radius**2 * fill_length
+        capacity = DRUM_INSERT_PACKING * math.pi * fill_radius**2 * fill_length
         if solid > capacity:
             raise ConfigError(
                 f"geometry.particles: {g.particles} particles ({solid:.3g} m3 solid) do not fit "
-                f"the drum's insertion volume at the reachable packing {INSERT_PACKING} "
+                f"the drum's insertion volume at the reachable packing {DRUM_INSERT_PACKING} "
                 f"(at most {capacity:.3g} m3); lower particles or fill_fraction, or give a "
                 "larger diameter",
                 field="geometry.particles",

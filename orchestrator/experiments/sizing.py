@@ -1,8 +1,11 @@
-"""Sizing helpers shared by the box-shaped flow rigs (draw-down, shear box, discharge).
+"""How the experiments size their rigs from the particle size: one place for the arithmetic.
 
-Each rig is sized from the particle diameter unless the user gives absolute lengths;
-its bed holds as many particles as a poured packing of the bed's volume, and the
-random insertion needs a taller region than the settled bed (INSERT_PACKING).
+A rig is sized from the particle diameter unless the user gives absolute lengths. Its
+bed holds as many particles as a poured packing of the bed's volume (BED_PACKING), and
+the random insertion needs a taller region than the settled bed (INSERT_PACKING). Also
+here: the settled bed in an open cylinder that the mechanical tests press a tool into
+(``cylinder_bed``), and the helpers of the box-shaped flow rigs (draw-down, shear box,
+discharge).
 """
 
 from __future__ import annotations
@@ -11,19 +14,35 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import Field
 
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import Geometry, particles_across_warning
-from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
+from orchestrator.experiments.base import (
+    Geometry,
+    free_fall_time,
+    particles_across_warning,
+    steps,
+)
+from orchestrator.experiments.meshes import open_cylinder, stl_text
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.io.series import read_series
 from orchestrator.layout import FINAL_DUMP
 
+#: Solid fractions used only to size the rig: the settled bed (poured spheres), and what
+#: the random insertion reaches reliably (insert/pack under-fills near 0.3, and split over
+#: two MPI ranks already at 0.25).
+BED_PACKING = 0.6
+INSERT_PACKING = 0.2
+#: The rotating drum's insertion region is the drum itself, not sized from the count: a
+#: count that would fill it beyond this solid fraction is refused.
+DRUM_INSERT_PACKING = 0.25
+
+CYLINDER_FILE = "cylinder.stl"
 SERIES_FILE = "series.txt"
 #: What a deck that deletes particles writes at its end: the deleted count and mass.
 TALLY_FILE = "tally.txt"
@@ -91,6 +110,49 @@ def bed_layout(material, footprint: tuple[float, float], fill_height: float, bas
     area = (width - 2.1 * r) * (depth - 2.1 * r)
     insert_zhi = base_z + 1.05 * r + insert_height(particles, material, area)
     return BedLayout(2.0 * r, fill_height, insert_zhi, insert_zhi + 2.0 * r, particles)
+
+
+def bed_size(spec) -> tuple[float, float]:
+    """Cylinder diameter and settled bed height, m, from a geometry that states them as
+    ``diameter_diameters`` (particle diameters) and ``fill_aspect`` (height / diameter)."""
+    diameter = spec.geometry.diameter_diameters * 2.0 * spec.material.max_radius
+    return diameter, spec.geometry.fill_aspect * diameter
+
+
+def cylinder_bed(spec, dt: float) -> tuple[dict[str, Any], dict[str, str], list[str]]:
+    """Template variables, the cylinder's STL and the particles-across warnings of the bed
+    of ``bed_size(spec)`` (at the assumed settled packing)."""
+    diameter, bed_height = bed_size(spec)
+    r_max = spec.material.max_radius
+    radius = diameter / 2.0
+    solid_volume = math.pi * radius**2 * bed_height * BED_PACKING
+    fill_radius = radius - 1.05 * r_max
+    insert_zlo = 1.05 * r_max
+    insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
+    cylinder_height = insert_zhi + 2.0 * r_max
+    outer = radius + 2.0 * r_max
+    variables = {
+        "box": [-outer, outer, -outer, outer, -2.0 * r_max, cylinder_height + 4.0 * r_max],
+        "skin": r_max,
+        "cylinder_file": CYLINDER_FILE,
+        "cylinder_radius": radius,
+        "fill_radius": fill_radius,
+        "insert_zlo": insert_zlo,
+        "insert_zhi": insert_zhi,
+        "particles": math.ceil(solid_volume / mean_particle_volume(spec.material)),
+        "fill_min_steps": steps(2.0 * free_fall_time(insert_zhi) + 0.05, dt),
+        "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * cylinder_height) + 1.0,
+    }
+    files = {CYLINDER_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder")}
+    warnings = [
+        w
+        for w in (
+            particles_across_warning("diameter", diameter, 2.0 * r_max),
+            particles_across_warning("bed height", bed_height, 2.0 * r_max),
+        )
+        if w
+    ]
+    return variables, files, warnings
 
 
 def depth_slices(depth: float, diameter: float) -> int:
