@@ -21,11 +21,10 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    free_fall_time,
     particles_across_warning,
     steps,
 )
-from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING
+from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING, clearance, fill_time
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
@@ -97,7 +96,7 @@ class BulkDensity(Experiment):
         r_max = spec.material.max_radius
         diameter = 2.0 * r_max
         half = r.width / 2.0
-        fill_half = half - 1.05 * r_max
+        fill_half = half - clearance(r_max)
         if fill_half <= r_max:
             raise ConfigError(
                 f"geometry.width: {r.width:.4g} m cannot hold particles of radius {r_max:.4g} m; "
@@ -105,7 +104,7 @@ class BulkDensity(Experiment):
                 field="geometry.width",
             )
         solid_volume = r.particles * mean_particle_volume(spec.material)
-        insert_zlo = 1.05 * r_max
+        insert_zlo = clearance(r_max)
         insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (2.0 * fill_half) ** 2
         box_top = max(insert_zhi, r.height) + 4.0 * r_max
         warnings = [
@@ -116,7 +115,6 @@ class BulkDensity(Experiment):
             )
             if w
         ]
-        fill_time = 2.0 * free_fall_time(insert_zhi) + 0.05
         outer = half + 2 * r_max
         variables: dict[str, Any] = {
             "box": [-outer, outer, -outer, outer, -2 * r_max, box_top],
@@ -127,7 +125,7 @@ class BulkDensity(Experiment):
             "insert_zlo": insert_zlo,
             "insert_zhi": insert_zhi,
             "particles": r.particles,
-            "fill_min_steps": steps(fill_time, dt),
+            "fill_min_steps": steps(fill_time(insert_zhi), dt),
             "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * box_top),
             "filled_dump": FILLED_DUMP,
         }

@@ -29,14 +29,16 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Geometry, Scene, free_fall_time, steps
+from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
 from orchestrator.experiments.meshes import annulus, frustum, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
     FrameSeries,
     across_warnings,
     bed_particles,
+    clearance,
     domain,
+    fill_time,
     insert_height,
     read_frame_and_series,
     require,
@@ -104,8 +106,8 @@ def layout(spec) -> ConeLayout:
     )
     require(fill_height >= 2 * d, "fill_height", f"{fill_height:.4g} m is below 2 d")
     particles = bed_particles(math.pi * radius**2 * fill_height, spec.material)
-    fill_radius = radius - 1.05 * r
-    insert_zhi = 1.05 * r + insert_height(particles, spec.material, math.pi * fill_radius**2)
+    fill_radius = radius - clearance(r)
+    insert_zhi = clearance(r) + insert_height(particles, spec.material, math.pi * fill_radius**2)
     return ConeLayout(
         diameter=d,
         wall_radius=radius,
@@ -160,15 +162,15 @@ class Cone(Experiment):
             "orifice_radius": lay.orifice_radius,
             "plug_z": -0.1 * r,
             "catch_z": lay.catch_z,
-            "fill_radius": lay.wall_radius - 1.05 * r,
-            "insert_zlo": 1.05 * r,
+            "fill_radius": lay.wall_radius - clearance(r),
+            "insert_zlo": clearance(r),
             "insert_zhi": lay.insert_zhi,
             "region_half": half,
             "cylinder_zlo": -r,
             "sink_top": lay.sink_top,
             "top": lay.top,
             "particles": lay.particles,
-            "fill_min_steps": steps(free_fall_time(lay.insert_zhi) + 0.05, dt),
+            "fill_min_steps": steps(fill_time(lay.insert_zhi, falls=1.0), dt),
             "sample_steps": sample_steps,
             "drain_min_checks": math.ceil(MIN_DRAIN_TIME_S / g.sample_interval_s),
             "drain_max_checks": math.ceil(spec.fidelity.settle_max_time_s / g.sample_interval_s),

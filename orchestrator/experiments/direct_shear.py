@@ -29,12 +29,11 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    free_fall_time,
     particles_across_warning,
     steps,
 )
 from orchestrator.experiments.meshes import box_sides, plate, rectangular_frame, stl_text
-from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING
+from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING, clearance, fill_time
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.series import read_series
 from orchestrator.measures.shear import shear_test, yield_locus
@@ -115,8 +114,8 @@ class DirectShear(Experiment):
         half = c["width"] / 2.0
         solid = c["area"] * c["height"] * BED_PACKING
         particles = math.ceil(solid / mean_particle_volume(spec.material))
-        fill_half = half - 1.05 * r_max
-        insert_zlo = 1.05 * r_max
+        fill_half = half - clearance(r_max)
+        insert_zlo = clearance(r_max)
         insert_zhi = insert_zlo + solid / INSERT_PACKING / (2.0 * fill_half) ** 2
         wall_top = insert_zhi + 2.0 * r_max
         plane = c["shear_plane"]
@@ -182,7 +181,7 @@ class DirectShear(Experiment):
             "insert_zlo": insert_zlo,
             "insert_zhi": insert_zhi,
             "particles": particles,
-            "fill_min_steps": steps(2.0 * free_fall_time(insert_zhi) + 0.05, dt),
+            "fill_min_steps": steps(fill_time(insert_zhi), dt),
             "consolidate_min_steps": steps(CONSOLIDATE_MIN_S, dt),
             "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * wall_top) + 1.0,
             "lid_clearance": 0.1 * r_max,

@@ -33,7 +33,7 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Scene, free_fall_time, steps
+from orchestrator.experiments.base import Experiment, Scene, steps
 from orchestrator.experiments.meshes import annulus, plate_with_hole, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
@@ -42,7 +42,10 @@ from orchestrator.experiments.sizing import (
     FlowRigGeometry,
     across_warnings,
     bed_layout,
+    clearance,
     domain,
+    drain_time,
+    fill_time,
     require,
     scaled,
     velocity_bound,
@@ -161,8 +164,6 @@ class Discharge(Experiment):
         r = spec.material.max_radius
         half = lay.bin_width / 2
         radius = lay.orifice_diameter / 2
-        fill_time = 2.0 * free_fall_time(lay.insert_zhi) + 0.05
-        drain_time = 2.0 * free_fall_time(-lay.catch_z) + 0.1
         variables: dict[str, Any] = {
             "box": domain(half, half, lay.catch_z, lay.top, 2 * r),
             "skin": r,
@@ -173,13 +174,13 @@ class Discharge(Experiment):
             "bottom_file": BOTTOM_FILE,
             "shutter_file": SHUTTER_FILE,
             "open_dump": OPEN_DUMP,
-            "insert_xy": half - 1.05 * r,
-            "insert_zlo": 1.05 * r,
+            "insert_xy": half - clearance(r),
+            "insert_zlo": clearance(r),
             "insert_zhi": lay.insert_zhi,
             "top": lay.top,
             "particles": lay.particles,
-            "fill_min_steps": steps(fill_time, dt),
-            "drain_min_steps": steps(drain_time, dt),
+            "fill_min_steps": steps(fill_time(lay.insert_zhi), dt),
+            "drain_min_steps": steps(drain_time(-lay.catch_z), dt),
             "sample_steps": steps(g.sample_interval_s, dt),
             "series_file": SERIES_FILE,
             "tally_file": TALLY_FILE,

@@ -33,7 +33,7 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Scene, free_fall_time, steps
+from orchestrator.experiments.base import Experiment, Scene, steps
 from orchestrator.experiments.meshes import plate, slotted_plate, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
@@ -42,8 +42,11 @@ from orchestrator.experiments.sizing import (
     FrameSeries,
     across_warnings,
     bed_layout,
+    clearance,
     depth_slices,
     domain,
+    drain_time,
+    fill_time,
     read_frame_and_series,
     require,
     scaled,
@@ -163,9 +166,7 @@ class DrawDown(Experiment):
         half_w, half_d, half_slot = lay.width / 2, lay.depth / 2, lay.opening_width / 2
         middle = slotted_plate(-half_w, half_w, -half_d, half_d, -half_slot, half_slot, lay.plate_z)
         door = plate(-half_slot, half_slot, -half_d, half_d, lay.plate_z)
-        insert_zlo = lay.plate_z + 1.05 * r
-        fill_time = 2.0 * free_fall_time(lay.insert_zhi - lay.plate_z) + 0.05
-        drain_time = 2.0 * free_fall_time(lay.plate_z) + 0.1
+        insert_zlo = lay.plate_z + clearance(r)
         variables: dict[str, Any] = {
             "box": domain(half_w, half_d, 0.0, lay.top, 2 * r, periodic),
             "periodic_depth": periodic,
@@ -176,14 +177,14 @@ class DrawDown(Experiment):
             "plate_z": lay.plate_z,
             "plate_file": PLATE_FILE,
             "door_file": DOOR_FILE,
-            "insert_x": half_w - 1.05 * r,
-            "insert_y": half_d - 1.05 * r,
+            "insert_x": half_w - clearance(r),
+            "insert_y": half_d - clearance(r),
             "insert_zlo": insert_zlo,
             "insert_zhi": lay.insert_zhi,
             "top": lay.top,
             "particles": lay.particles,
-            "fill_min_steps": steps(fill_time, dt),
-            "drain_min_steps": steps(drain_time, dt),
+            "fill_min_steps": steps(fill_time(lay.insert_zhi - lay.plate_z), dt),
+            "drain_min_steps": steps(drain_time(lay.plate_z), dt),
             "sample_steps": steps(g.sample_interval_s, dt),
             "series_file": SERIES_FILE,
             "velocity_bound": velocity_bound(lay.top),

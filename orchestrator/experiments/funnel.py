@@ -31,14 +31,17 @@ import numpy as np
 from pydantic import Field
 
 from orchestrator.errors import MeasureError
-from orchestrator.experiments.base import Experiment, Geometry, Scene, free_fall_time, steps
+from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
 from orchestrator.experiments.meshes import frustum, stl_text
 from orchestrator.experiments.sizing import (
     BED_PACKING,
     SERIES_FILE,
     FrameSeries,
     across_warnings,
+    clearance,
     domain,
+    drain_time,
+    fill_time,
     insert_height,
     read_frame_and_series,
     require,
@@ -120,8 +123,8 @@ def layout(spec) -> FunnelLayout:
     outlet_z = scaled(g.drop_height, 4.0 * outlet_radius / d, d)
     require(outlet_z >= 2 * d, "drop_height", f"{outlet_z:.4g} m is below 2 particle diameters")
     cone_top_z = outlet_z + (top_radius - outlet_radius) / tan_half
-    fill_radius = top_radius - 1.05 * r
-    insert_zlo = cone_top_z + 1.05 * r
+    fill_radius = top_radius - clearance(r)
+    insert_zlo = cone_top_z + clearance(r)
     insert_zhi = insert_zlo + insert_height(g.particles, spec.material, math.pi * fill_radius**2)
     low_heap_radius = (3.0 * bed / (math.pi * math.tan(math.radians(LOW_ANGLE_DEG)))) ** (1 / 3)
     half_width = g.floor_half_width or max(1.5 * low_heap_radius, top_radius + 2 * d)
@@ -185,15 +188,15 @@ class Funnel(Experiment):
             "outlet_radius": lay.outlet_radius,
             "outlet_z": lay.outlet_z,
             "plug_z": lay.outlet_z - 0.1 * r,
-            "fill_radius": lay.top_radius - 1.05 * r,
+            "fill_radius": lay.top_radius - clearance(r),
             "insert_zlo": lay.insert_zlo,
             "insert_zhi": lay.insert_zhi,
             "funnel_region_radius": lay.top_radius + 2 * r,
             "heap_ceiling": lay.heap_ceiling,
             "top": lay.top,
             "particles": g.particles,
-            "fill_min_steps": steps(free_fall_time(lay.insert_zhi - lay.outlet_z) + 0.05, dt),
-            "discharge_min_steps": steps(2.0 * free_fall_time(lay.outlet_z) + 0.1, dt),
+            "fill_min_steps": steps(fill_time(lay.insert_zhi - lay.outlet_z, falls=1.0), dt),
+            "discharge_min_steps": steps(drain_time(lay.outlet_z), dt),
             "sample_steps": steps(g.sample_interval_s, dt),
             "velocity_bound": velocity_bound(fall),
         }

@@ -19,12 +19,11 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    free_fall_time,
     particles_across_warning,
     steps,
 )
 from orchestrator.experiments.meshes import open_cylinder, stl_text
-from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING
+from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING, clearance, fill_time
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
@@ -74,11 +73,11 @@ class LiftingCylinder(Experiment):
             diameter = g.diameter
         radius = diameter / 2.0
         fill_height = bed_volume / (math.pi * radius**2)
-        fill_radius = radius - 1.05 * r_max
+        fill_radius = radius - clearance(r_max)
         if fill_radius <= r_max:
             raise_small_rig(diameter, r_max)
         insert_height = solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
-        insert_zlo = 1.05 * r_max
+        insert_zlo = clearance(r_max)
         insert_zhi = insert_zlo + insert_height
         cylinder_height = insert_zhi + 2.0 * r_max
         lift_distance = g.lift_margin * fill_height + 4.0 * r_max
@@ -86,7 +85,6 @@ class LiftingCylinder(Experiment):
         box_top = cylinder_height + lift_distance + 4.0 * r_max
         velocity_bound = 10.0 * math.sqrt(2.0 * GRAVITY * box_top) + g.lift_speed
         warnings = [w for w in [particles_across_warning("diameter", diameter, 2.0 * r_max)] if w]
-        fill_time = 2.0 * free_fall_time(insert_height) + 0.05
         variables: dict[str, Any] = {
             "box": [
                 -half_width - 2 * r_max,
@@ -105,7 +103,7 @@ class LiftingCylinder(Experiment):
             "insert_zlo": insert_zlo,
             "insert_zhi": insert_zhi,
             "particles": g.particles,
-            "fill_min_steps": steps(fill_time, dt),
+            "fill_min_steps": steps(fill_time(insert_height), dt),
             "lift_speed": g.lift_speed,
             "lift_distance": lift_distance,
             "lift_steps": steps(lift_distance / g.lift_speed, dt),

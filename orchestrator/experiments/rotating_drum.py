@@ -31,7 +31,7 @@ from orchestrator.experiments.base import (
     steps,
 )
 from orchestrator.experiments.meshes import closed_drum, stl_text
-from orchestrator.experiments.sizing import BED_PACKING, DRUM_INSERT_PACKING
+from orchestrator.experiments.sizing import BED_PACKING, DRUM_INSERT_PACKING, clearance
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump_frames
 from orchestrator.io.series import read_series
@@ -113,8 +113,8 @@ class RotatingDrum(Experiment):
         r_max = spec.material.max_radius
         dims = drum_dimensions(spec)
         radius, length = dims.radius, dims.length
-        fill_radius = radius - 1.05 * r_max
-        fill_length = length - 2.1 * r_max
+        fill_radius = radius - clearance(r_max)
+        fill_length = length - 2 * clearance(r_max)
         if fill_radius <= 2 * r_max or fill_length <= 2 * r_max:
             raise ConfigError(
                 f"geometry: a drum of diameter {2 * radius:.4g} m and length {length:.4g} m "

@@ -26,7 +26,7 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Scene, free_fall_time, steps
+from orchestrator.experiments.base import Experiment, Scene, steps
 from orchestrator.experiments.meshes import plate, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
@@ -35,8 +35,11 @@ from orchestrator.experiments.sizing import (
     FlowRigGeometry,
     across_warnings,
     bed_layout,
+    clearance,
     depth_extent,
     depth_slices,
+    drain_time,
+    fill_time,
     require,
     scaled,
     velocity_bound,
@@ -131,8 +134,6 @@ class ShearBox(Experiment):
         r = spec.material.max_radius
         periodic = spec.fidelity.periodic_depth
         half_d = lay.depth / 2
-        fill_time = 2.0 * free_fall_time(lay.insert_zhi) + 0.05
-        slump_time = 2.0 * free_fall_time(lay.top - lay.catch_z) + 0.1
         margin = 2.0 * r
         variables: dict[str, Any] = {
             "box": [
@@ -150,15 +151,15 @@ class ShearBox(Experiment):
             "catch_x": lay.length + lay.runout,
             "delete_z": -2.0 * lay.diameter,
             "ledge_file": LEDGE_FILE,
-            "insert_xlo": 1.05 * r,
-            "insert_xhi": lay.length - 1.05 * r,
-            "insert_y": half_d - 1.05 * r,
-            "insert_zlo": 1.05 * r,
+            "insert_xlo": clearance(r),
+            "insert_xhi": lay.length - clearance(r),
+            "insert_y": half_d - clearance(r),
+            "insert_zlo": clearance(r),
             "insert_zhi": lay.insert_zhi,
             "top": lay.top,
             "particles": lay.particles,
-            "fill_min_steps": steps(fill_time, dt),
-            "slump_min_steps": steps(slump_time, dt),
+            "fill_min_steps": steps(fill_time(lay.insert_zhi), dt),
+            "slump_min_steps": steps(drain_time(lay.top - lay.catch_z), dt),
             "sample_steps": steps(g.sample_interval_s, dt),
             "series_file": SERIES_FILE,
             "tally_file": TALLY_FILE,

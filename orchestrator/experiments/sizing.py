@@ -42,6 +42,10 @@ INSERT_PACKING = 0.2
 #: count that would fill it beyond this solid fraction is refused.
 DRUM_INSERT_PACKING = 0.25
 
+#: Margin on top of each fall time (s) before a settle check may end the stage.
+FILL_MARGIN_S = 0.05
+DRAIN_MARGIN_S = 0.1
+
 CYLINDER_FILE = "cylinder.stl"
 SERIES_FILE = "series.txt"
 #: What a deck that deletes particles writes at its end: the deleted count and mass.
@@ -56,6 +60,24 @@ class FlowRigGeometry(Geometry):
     sample_interval_s: float = Field(
         0.005, gt=0, le=0.1, description="s, between samples of the mass time series"
     )
+
+
+def clearance(radius: float) -> float:
+    """How far an inserted particle's centre stays from a wall: its ``radius`` and 5 %
+    more, so that no particle is inserted touching a wall."""
+    return 1.05 * radius
+
+
+def fill_time(height: float, falls: float = 2.0) -> float:
+    """Shortest fill (s) of a bed inserted up to ``height`` above its base: ``falls``
+    free-fall times over that height and FILL_MARGIN_S."""
+    return falls * free_fall_time(height) + FILL_MARGIN_S
+
+
+def drain_time(height: float) -> float:
+    """Shortest discharge (s) of a rig whose material falls ``height`` to where it comes
+    to rest: two free-fall times over that height and DRAIN_MARGIN_S."""
+    return 2.0 * free_fall_time(height) + DRAIN_MARGIN_S
 
 
 @dataclass(frozen=True)
@@ -107,8 +129,8 @@ def bed_layout(material, footprint: tuple[float, float], fill_height: float, bas
     )
     width, depth = footprint
     particles = bed_particles(width * depth * fill_height, material)
-    area = (width - 2.1 * r) * (depth - 2.1 * r)
-    insert_zhi = base_z + 1.05 * r + insert_height(particles, material, area)
+    area = (width - 2 * clearance(r)) * (depth - 2 * clearance(r))
+    insert_zhi = base_z + clearance(r) + insert_height(particles, material, area)
     return BedLayout(2.0 * r, fill_height, insert_zhi, insert_zhi + 2.0 * r, particles)
 
 
@@ -126,8 +148,8 @@ def cylinder_bed(spec, dt: float) -> tuple[dict[str, Any], dict[str, str], list[
     r_max = spec.material.max_radius
     radius = diameter / 2.0
     solid_volume = math.pi * radius**2 * bed_height * BED_PACKING
-    fill_radius = radius - 1.05 * r_max
-    insert_zlo = 1.05 * r_max
+    fill_radius = radius - clearance(r_max)
+    insert_zlo = clearance(r_max)
     insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
     cylinder_height = insert_zhi + 2.0 * r_max
     outer = radius + 2.0 * r_max
@@ -140,7 +162,7 @@ def cylinder_bed(spec, dt: float) -> tuple[dict[str, Any], dict[str, str], list[
         "insert_zlo": insert_zlo,
         "insert_zhi": insert_zhi,
         "particles": math.ceil(solid_volume / mean_particle_volume(spec.material)),
-        "fill_min_steps": steps(2.0 * free_fall_time(insert_zhi) + 0.05, dt),
+        "fill_min_steps": steps(fill_time(insert_zhi), dt),
         "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * cylinder_height) + 1.0,
     }
     files = {CYLINDER_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder")}
