@@ -24,8 +24,15 @@ from orchestrator.experiments.base import (
     particles_across_warning,
     steps,
 )
-from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING, clearance, fill_time
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    clearance,
+    fill_time,
+    insertion_region,
+    particles_for,
+    settled_solid,
+    solid_volume,
+)
+from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.layout import FINAL_DUMP
@@ -72,7 +79,7 @@ def rig(spec) -> BulkDensityRig:
     width = g.width if g.width is not None else g.width_diameters * diameter
     height = g.height if g.height is not None else g.height_diameters * diameter
     bulk_volume = g.overfill * width * width * height
-    particles = math.ceil(bulk_volume * BED_PACKING / mean_particle_volume(spec.material))
+    particles = particles_for(settled_solid(bulk_volume), spec.material)
     return BulkDensityRig(width=width, height=height, particles=particles)
 
 
@@ -103,9 +110,8 @@ class BulkDensity(Experiment):
                 "give a width of at least 4 particle diameters",
                 field="geometry.width",
             )
-        solid_volume = r.particles * mean_particle_volume(spec.material)
-        insert_zlo = clearance(r_max)
-        insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (2.0 * fill_half) ** 2
+        solid = solid_volume(r.particles, spec.material)
+        insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, (2.0 * fill_half) ** 2)
         box_top = max(insert_zhi, r.height) + 4.0 * r_max
         warnings = [
             w

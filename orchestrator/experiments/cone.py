@@ -39,11 +39,13 @@ from orchestrator.experiments.sizing import (
     clearance,
     domain,
     fill_time,
-    insert_height,
+    insertion_region,
     read_frame_and_series,
     require,
     scaled,
+    solid_volume,
     velocity_bound,
+    wall_top,
 )
 from orchestrator.measures.density import particle_masses
 from orchestrator.measures.drained import drained_angle
@@ -107,14 +109,16 @@ def layout(spec) -> ConeLayout:
     require(fill_height >= 2 * d, "fill_height", f"{fill_height:.4g} m is below 2 d")
     particles = bed_particles(math.pi * radius**2 * fill_height, spec.material)
     fill_radius = radius - clearance(r)
-    insert_zhi = clearance(r) + insert_height(particles, spec.material, math.pi * fill_radius**2)
+    _, insert_zhi = insertion_region(
+        0.0, r, solid_volume(particles, spec.material), math.pi * fill_radius**2
+    )
     return ConeLayout(
         diameter=d,
         wall_radius=radius,
         orifice_radius=orifice,
         fill_height=fill_height,
         insert_zhi=insert_zhi,
-        top=insert_zhi + 2.0 * r,
+        top=wall_top(insert_zhi, r),
         catch_z=-CATCH_DIAMETERS * d,
         particles=particles,
     )

@@ -33,8 +33,15 @@ from orchestrator.experiments.base import (
     steps,
 )
 from orchestrator.experiments.meshes import box_sides, plate, rectangular_frame, stl_text
-from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING, clearance, fill_time
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    clearance,
+    fill_time,
+    insertion_region,
+    particles_for,
+    settled_solid,
+    wall_top,
+)
+from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.series import read_series
 from orchestrator.measures.shear import shear_test, yield_locus
 
@@ -112,12 +119,11 @@ class DirectShear(Experiment):
         c = cell_layout(spec)
         r_max = spec.material.max_radius
         half = c["width"] / 2.0
-        solid = c["area"] * c["height"] * BED_PACKING
-        particles = math.ceil(solid / mean_particle_volume(spec.material))
+        solid = settled_solid(c["area"] * c["height"])
+        particles = particles_for(solid, spec.material)
         fill_half = half - clearance(r_max)
-        insert_zlo = clearance(r_max)
-        insert_zhi = insert_zlo + solid / INSERT_PACKING / (2.0 * fill_half) ** 2
-        wall_top = insert_zhi + 2.0 * r_max
+        insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, (2.0 * fill_half) ** 2)
+        top = wall_top(insert_zhi, r_max)
         plane = c["shear_plane"]
         gap = HALF_GAP_RADII * r_max
         cells = []
@@ -127,7 +133,7 @@ class DirectShear(Experiment):
             y = k * c["pitch"]
             inner = (-half, half, y - half, y + half)
             lower = np.concatenate([plate(*inner, 0.0), box_sides(*inner, 0.0, plane)])
-            upper.append(box_sides(*inner, plane + gap, wall_top))
+            upper.append(box_sides(*inner, plane + gap, top))
             lid = plate(*_shrunk(inner, 0.1 * r_max), 0.0)
             meshes = {
                 LOWER_FILE: lower,
@@ -172,7 +178,7 @@ class DirectShear(Experiment):
         ]
         sample_steps = steps(1e-3 / g.samples_per_mm / g.shear_speed, dt)
         variables: dict[str, Any] = {
-            "box": [-x_edge, x_edge, -x_edge, y_last + x_edge, -2.0 * r_max, wall_top + 4 * r_max],
+            "box": [-x_edge, x_edge, -x_edge, y_last + x_edge, -2.0 * r_max, top + 4 * r_max],
             "skin": r_max,
             "cells": cells,
             "upper_file": UPPER_FILE,
@@ -183,7 +189,7 @@ class DirectShear(Experiment):
             "particles": particles,
             "fill_min_steps": steps(fill_time(insert_zhi), dt),
             "consolidate_min_steps": steps(CONSOLIDATE_MIN_S, dt),
-            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * wall_top) + 1.0,
+            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * top) + 1.0,
             "lid_clearance": 0.1 * r_max,
             "servo_speed": g.servo_speed,
             "servo_gain": g.servo_gain,

@@ -175,7 +175,7 @@ class Discharge(Experiment):
             "shutter_file": SHUTTER_FILE,
             "open_dump": OPEN_DUMP,
             "insert_xy": half - clearance(r),
-            "insert_zlo": clearance(r),
+            "insert_zlo": lay.insert_zlo,
             "insert_zhi": lay.insert_zhi,
             "top": lay.top,
             "particles": lay.particles,

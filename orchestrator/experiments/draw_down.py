@@ -166,7 +166,6 @@ class DrawDown(Experiment):
         half_w, half_d, half_slot = lay.width / 2, lay.depth / 2, lay.opening_width / 2
         middle = slotted_plate(-half_w, half_w, -half_d, half_d, -half_slot, half_slot, lay.plate_z)
         door = plate(-half_slot, half_slot, -half_d, half_d, lay.plate_z)
-        insert_zlo = lay.plate_z + clearance(r)
         variables: dict[str, Any] = {
             "box": domain(half_w, half_d, 0.0, lay.top, 2 * r, periodic),
             "periodic_depth": periodic,
@@ -179,7 +178,7 @@ class DrawDown(Experiment):
             "door_file": DOOR_FILE,
             "insert_x": half_w - clearance(r),
             "insert_y": half_d - clearance(r),
-            "insert_zlo": insert_zlo,
+            "insert_zlo": lay.insert_zlo,
             "insert_zhi": lay.insert_zhi,
             "top": lay.top,
             "particles": lay.particles,

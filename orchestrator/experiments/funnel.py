@@ -34,7 +34,6 @@ from orchestrator.errors import MeasureError
 from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
 from orchestrator.experiments.meshes import frustum, stl_text
 from orchestrator.experiments.sizing import (
-    BED_PACKING,
     SERIES_FILE,
     FrameSeries,
     across_warnings,
@@ -42,13 +41,15 @@ from orchestrator.experiments.sizing import (
     domain,
     drain_time,
     fill_time,
-    insert_height,
+    insertion_region,
     read_frame_and_series,
     require,
     scaled,
+    settled_volume,
+    solid_volume,
     velocity_bound,
+    wall_top,
 )
-from orchestrator.inputs.derived import mean_particle_volume
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.measures.aor import MIN_PARTICLES, angle_of_repose
 from orchestrator.measures.density import particle_masses
@@ -101,8 +102,8 @@ def layout(spec) -> FunnelLayout:
     g: FunnelGeometry = spec.geometry
     r = spec.material.max_radius
     d = 2.0 * r
-    solid = g.particles * mean_particle_volume(spec.material)
-    bed = solid / BED_PACKING
+    solid = solid_volume(g.particles, spec.material)
+    bed = settled_volume(solid)
     tan_half = math.tan(math.radians(g.half_angle_deg))
     outlet_radius = scaled(g.outlet_diameter, 10.0, d) / 2
     require(
@@ -124,8 +125,7 @@ def layout(spec) -> FunnelLayout:
     require(outlet_z >= 2 * d, "drop_height", f"{outlet_z:.4g} m is below 2 particle diameters")
     cone_top_z = outlet_z + (top_radius - outlet_radius) / tan_half
     fill_radius = top_radius - clearance(r)
-    insert_zlo = cone_top_z + clearance(r)
-    insert_zhi = insert_zlo + insert_height(g.particles, spec.material, math.pi * fill_radius**2)
+    insert_zlo, insert_zhi = insertion_region(cone_top_z, r, solid, math.pi * fill_radius**2)
     low_heap_radius = (3.0 * bed / (math.pi * math.tan(math.radians(LOW_ANGLE_DEG)))) ** (1 / 3)
     half_width = g.floor_half_width or max(1.5 * low_heap_radius, top_radius + 2 * d)
     require(
@@ -141,7 +141,7 @@ def layout(spec) -> FunnelLayout:
         cone_top_z=cone_top_z,
         insert_zlo=insert_zlo,
         insert_zhi=insert_zhi,
-        top=insert_zhi + 2.0 * r,
+        top=wall_top(insert_zhi, r),
         floor_half_width=half_width,
     )
 

@@ -23,8 +23,15 @@ from orchestrator.experiments.base import (
     steps,
 )
 from orchestrator.experiments.meshes import open_cylinder, stl_text
-from orchestrator.experiments.sizing import BED_PACKING, INSERT_PACKING, clearance, fill_time
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    clearance,
+    fill_time,
+    insert_height,
+    settled_volume,
+    solid_volume,
+    wall_top,
+)
+from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.layout import FINAL_DUMP
@@ -65,8 +72,8 @@ class LiftingCylinder(Experiment):
     def scene(self, spec, dt: float) -> Scene:
         g: LiftingCylinderGeometry = spec.geometry
         r_max = spec.material.max_radius
-        solid_volume = g.particles * mean_particle_volume(spec.material)
-        bed_volume = solid_volume / BED_PACKING
+        solid = solid_volume(g.particles, spec.material)
+        bed_volume = settled_volume(solid)
         if g.diameter is None:
             diameter = (4.0 * bed_volume / (math.pi * g.fill_aspect)) ** (1.0 / 3.0)
         else:
@@ -76,10 +83,10 @@ class LiftingCylinder(Experiment):
         fill_radius = radius - clearance(r_max)
         if fill_radius <= r_max:
             raise_small_rig(diameter, r_max)
-        insert_height = solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
+        insert_depth = insert_height(solid, math.pi * fill_radius**2)
         insert_zlo = clearance(r_max)
-        insert_zhi = insert_zlo + insert_height
-        cylinder_height = insert_zhi + 2.0 * r_max
+        insert_zhi = insert_zlo + insert_depth
+        cylinder_height = wall_top(insert_zhi, r_max)
         lift_distance = g.lift_margin * fill_height + 4.0 * r_max
         half_width = g.floor_extent * radius
         box_top = cylinder_height + lift_distance + 4.0 * r_max
@@ -103,7 +110,7 @@ class LiftingCylinder(Experiment):
             "insert_zlo": insert_zlo,
             "insert_zhi": insert_zhi,
             "particles": g.particles,
-            "fill_min_steps": steps(fill_time(insert_height), dt),
+            "fill_min_steps": steps(fill_time(insert_depth), dt),
             "lift_speed": g.lift_speed,
             "lift_distance": lift_distance,
             "lift_steps": steps(lift_distance / g.lift_speed, dt),

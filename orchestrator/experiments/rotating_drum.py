@@ -31,8 +31,13 @@ from orchestrator.experiments.base import (
     steps,
 )
 from orchestrator.experiments.meshes import closed_drum, stl_text
-from orchestrator.experiments.sizing import BED_PACKING, DRUM_INSERT_PACKING, clearance
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    BED_PACKING,
+    DRUM_INSERT_PACKING,
+    clearance,
+    solid_volume,
+)
+from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.dump import read_dump_frames
 from orchestrator.io.series import read_series
 from orchestrator.measures.drum import (
@@ -85,7 +90,7 @@ def drum_dimensions(spec) -> DrumDimensions:
     d_max = 2.0 * spec.material.max_radius
     length = g.length if g.length is not None else 10.0 * d_max
     if g.diameter is None:
-        solid = g.particles * mean_particle_volume(spec.material)
+        solid = solid_volume(g.particles, spec.material)
         drum_volume = solid / (BED_PACKING * g.fill_fraction)
         radius = math.sqrt(drum_volume / (math.pi * length))
     else:
@@ -122,7 +127,7 @@ class RotatingDrum(Experiment):
                 "diameters in both",
                 field="geometry.length" if fill_length <= 2 * r_max else "geometry.diameter",
             )
-        solid = g.particles * mean_particle_volume(spec.material)
+        solid = solid_volume(g.particles, spec.material)
         capacity = DRUM_INSERT_PACKING * math.pi * fill_radius**2 * fill_length
         if solid > capacity:
             raise ConfigError(

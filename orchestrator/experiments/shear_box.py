@@ -154,7 +154,7 @@ class ShearBox(Experiment):
             "insert_xlo": clearance(r),
             "insert_xhi": lay.length - clearance(r),
             "insert_y": half_d - clearance(r),
-            "insert_zlo": clearance(r),
+            "insert_zlo": lay.insert_zlo,
             "insert_zhi": lay.insert_zhi,
             "top": lay.top,
             "particles": lay.particles,

@@ -83,10 +83,11 @@ def drain_time(height: float) -> float:
 @dataclass(frozen=True)
 class BedLayout:
     """Sizes (m) every box rig derives: the particle diameter, the settled bed, the
-    insertion region's top over the bed's base and the top of the rig's walls."""
+    insertion region's bottom and top and the top of the rig's walls."""
 
     diameter: float
     fill_height: float
+    insert_zlo: float
     insert_zhi: float
     top: float
     particles: int
@@ -110,14 +111,46 @@ def scaled(value: float | None, diameters: float, diameter: float) -> float:
     return diameters * diameter if value is None else value
 
 
+def solid_volume(particles: int, material) -> float:
+    """The solid volume (m3) of ``particles`` particles of ``material``."""
+    return particles * mean_particle_volume(material)
+
+
+def settled_volume(solid: float) -> float:
+    """The bulk volume (m3) that ``solid`` (m3) fills once poured and settled."""
+    return solid / BED_PACKING
+
+
+def settled_solid(bulk_volume: float) -> float:
+    """The solid volume (m3) a poured, settled bed of ``bulk_volume`` (m3) holds."""
+    return bulk_volume * BED_PACKING
+
+
 def bed_particles(bed_volume: float, material) -> int:
-    """How many particles a poured bed of ``bed_volume`` (m3) holds."""
-    return max(1, round(bed_volume * BED_PACKING / mean_particle_volume(material)))
+    """How many particles a poured bed of ``bed_volume`` (m3) holds (nearest, at least 1)."""
+    return max(1, round(settled_solid(bed_volume) / mean_particle_volume(material)))
 
 
-def insert_height(particles: int, material, area: float) -> float:
-    """Height of an insertion region of ``area`` (m2) that can take ``particles``."""
-    return particles * mean_particle_volume(material) / INSERT_PACKING / area
+def particles_for(solid: float, material) -> int:
+    """How many particles of ``material`` make up ``solid`` (m3), rounded up."""
+    return math.ceil(solid / mean_particle_volume(material))
+
+
+def insert_height(solid: float, area: float) -> float:
+    """Height of an insertion region of ``area`` (m2) that can take ``solid`` (m3)."""
+    return solid / INSERT_PACKING / area
+
+
+def insertion_region(base_z: float, radius: float, solid: float, area: float):
+    """Bottom and top z of the region ``solid`` (m3) is inserted into over ``area`` (m2):
+    a clearance above the floor at ``base_z``, insert_height tall."""
+    insert_zlo = base_z + clearance(radius)
+    return insert_zlo, insert_zlo + insert_height(solid, area)
+
+
+def wall_top(insert_zhi: float, radius: float) -> float:
+    """Where a rig's walls end: a particle diameter above its insertion region's top."""
+    return insert_zhi + 2.0 * radius
 
 
 def bed_layout(material, footprint: tuple[float, float], fill_height: float, base_z=0.0):
@@ -130,8 +163,10 @@ def bed_layout(material, footprint: tuple[float, float], fill_height: float, bas
     width, depth = footprint
     particles = bed_particles(width * depth * fill_height, material)
     area = (width - 2 * clearance(r)) * (depth - 2 * clearance(r))
-    insert_zhi = base_z + clearance(r) + insert_height(particles, material, area)
-    return BedLayout(2.0 * r, fill_height, insert_zhi, insert_zhi + 2.0 * r, particles)
+    insert_zlo, insert_zhi = insertion_region(base_z, r, solid_volume(particles, material), area)
+    return BedLayout(
+        2.0 * r, fill_height, insert_zlo, insert_zhi, wall_top(insert_zhi, r), particles
+    )
 
 
 def bed_size(spec) -> tuple[float, float]:
@@ -147,11 +182,10 @@ def cylinder_bed(spec, dt: float) -> tuple[dict[str, Any], dict[str, str], list[
     diameter, bed_height = bed_size(spec)
     r_max = spec.material.max_radius
     radius = diameter / 2.0
-    solid_volume = math.pi * radius**2 * bed_height * BED_PACKING
+    solid = settled_solid(math.pi * radius**2 * bed_height)
     fill_radius = radius - clearance(r_max)
-    insert_zlo = clearance(r_max)
-    insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
-    cylinder_height = insert_zhi + 2.0 * r_max
+    insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, math.pi * fill_radius**2)
+    cylinder_height = wall_top(insert_zhi, r_max)
     outer = radius + 2.0 * r_max
     variables = {
         "box": [-outer, outer, -outer, outer, -2.0 * r_max, cylinder_height + 4.0 * r_max],
@@ -161,7 +195,7 @@ def cylinder_bed(spec, dt: float) -> tuple[dict[str, Any], dict[str, str], list[
         "fill_radius": fill_radius,
         "insert_zlo": insert_zlo,
         "insert_zhi": insert_zhi,
-        "particles": math.ceil(solid_volume / mean_particle_volume(spec.material)),
+        "particles": particles_for(solid, spec.material),
         "fill_min_steps": steps(fill_time(insert_zhi), dt),
         "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * cylinder_height) + 1.0,
     }
