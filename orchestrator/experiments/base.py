@@ -86,6 +86,14 @@ def particles_across_warning(name: str, size: float, particle_diameter: float) -
     )
 
 
+def across_warnings(sizes: dict[str, float], particle_diameter: float) -> list[str]:
+    """The particles-across warnings (chapter §1.5.2) for every named rig dimension."""
+    found = (
+        particles_across_warning(name, size, particle_diameter) for name, size in sizes.items()
+    )
+    return [w for w in found if w]
+
+
 def free_fall_time(height: float, gravity: float = GRAVITY) -> float:
     return math.sqrt(2.0 * max(height, 0.0) / gravity)
 

@@ -9,7 +9,6 @@ runs (``orchestrator.calibrate.density``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -21,7 +20,7 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
 from orchestrator.experiments.sizing import (
@@ -31,8 +30,8 @@ from orchestrator.experiments.sizing import (
     particles_for,
     settled_solid,
     solid_volume,
+    velocity_bound,
 )
-from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.layout import FINAL_DUMP
@@ -113,14 +112,7 @@ class BulkDensity(Experiment):
         solid = solid_volume(r.particles, spec.material)
         insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, (2.0 * fill_half) ** 2)
         box_top = max(insert_zhi, r.height) + 4.0 * r_max
-        warnings = [
-            w
-            for w in (
-                particles_across_warning("width", r.width, diameter),
-                particles_across_warning("height", r.height, diameter),
-            )
-            if w
-        ]
+        warnings = across_warnings({"width": r.width, "height": r.height}, diameter)
         outer = half + 2 * r_max
         variables: dict[str, Any] = {
             "box": [-outer, outer, -outer, outer, -2 * r_max, box_top],
@@ -132,7 +124,7 @@ class BulkDensity(Experiment):
             "insert_zhi": insert_zhi,
             "particles": r.particles,
             "fill_min_steps": steps(fill_time(insert_zhi), dt),
-            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * box_top),
+            "velocity_bound": velocity_bound(box_top),
             "filled_dump": FILLED_DUMP,
         }
         return Scene(variables=variables, warnings=warnings)

@@ -29,12 +29,11 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
+from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import annulus, frustum, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
     FrameSeries,
-    across_warnings,
     bed_particles,
     clearance,
     domain,

@@ -18,7 +18,6 @@ the peak shear stresses.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -29,7 +28,7 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
 from orchestrator.experiments.meshes import box_sides, plate, rectangular_frame, stl_text
@@ -39,9 +38,9 @@ from orchestrator.experiments.sizing import (
     insertion_region,
     particles_for,
     settled_solid,
+    velocity_bound,
     wall_top,
 )
-from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.series import read_series
 from orchestrator.measures.shear import shear_test, yield_locus
 
@@ -168,14 +167,7 @@ class DirectShear(Experiment):
         margin = c["flange"] + 2.0 * r_max
         y_last = (len(g.normal_stresses) - 1) * c["pitch"]
         x_edge = half + margin
-        warnings = [
-            w
-            for w in (
-                particles_across_warning("width", c["width"], 2.0 * r_max),
-                particles_across_warning("height", c["height"], 2.0 * r_max),
-            )
-            if w
-        ]
+        warnings = across_warnings({"width": c["width"], "height": c["height"]}, 2.0 * r_max)
         sample_steps = steps(1e-3 / g.samples_per_mm / g.shear_speed, dt)
         variables: dict[str, Any] = {
             "box": [-x_edge, x_edge, -x_edge, y_last + x_edge, -2.0 * r_max, top + 4 * r_max],
@@ -189,7 +181,7 @@ class DirectShear(Experiment):
             "particles": particles,
             "fill_min_steps": steps(fill_time(insert_zhi), dt),
             "consolidate_min_steps": steps(CONSOLIDATE_MIN_S, dt),
-            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * top) + 1.0,
+            "velocity_bound": velocity_bound(top) + 1.0,
             "lid_clearance": 0.1 * r_max,
             "servo_speed": g.servo_speed,
             "servo_gain": g.servo_gain,

@@ -33,14 +33,13 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Scene, steps
+from orchestrator.experiments.base import Experiment, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import annulus, plate_with_hole, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
     TALLY_FILE,
     BedLayout,
     FlowRigGeometry,
-    across_warnings,
     bed_layout,
     clearance,
     domain,

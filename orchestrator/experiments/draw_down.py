@@ -33,14 +33,13 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Scene, steps
+from orchestrator.experiments.base import Experiment, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import plate, slotted_plate, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
     BedLayout,
     FlowRigGeometry,
     FrameSeries,
-    across_warnings,
     bed_layout,
     clearance,
     depth_slices,

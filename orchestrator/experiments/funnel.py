@@ -31,12 +31,11 @@ import numpy as np
 from pydantic import Field
 
 from orchestrator.errors import MeasureError
-from orchestrator.experiments.base import Experiment, Geometry, Scene, steps
+from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import frustum, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
     FrameSeries,
-    across_warnings,
     clearance,
     domain,
     drain_time,

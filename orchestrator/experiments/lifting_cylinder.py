@@ -19,7 +19,7 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
 from orchestrator.experiments.meshes import open_cylinder, stl_text
@@ -29,9 +29,9 @@ from orchestrator.experiments.sizing import (
     insert_height,
     settled_volume,
     solid_volume,
+    velocity_bound,
     wall_top,
 )
-from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.layout import FINAL_DUMP
@@ -90,8 +90,7 @@ class LiftingCylinder(Experiment):
         lift_distance = g.lift_margin * fill_height + 4.0 * r_max
         half_width = g.floor_extent * radius
         box_top = cylinder_height + lift_distance + 4.0 * r_max
-        velocity_bound = 10.0 * math.sqrt(2.0 * GRAVITY * box_top) + g.lift_speed
-        warnings = [w for w in [particles_across_warning("diameter", diameter, 2.0 * r_max)] if w]
+        warnings = across_warnings({"diameter": diameter}, 2.0 * r_max)
         variables: dict[str, Any] = {
             "box": [
                 -half_width - 2 * r_max,
@@ -114,7 +113,7 @@ class LiftingCylinder(Experiment):
             "lift_speed": g.lift_speed,
             "lift_distance": lift_distance,
             "lift_steps": steps(lift_distance / g.lift_speed, dt),
-            "velocity_bound": velocity_bound,
+            "velocity_bound": velocity_bound(box_top) + g.lift_speed,
         }
         files = {MESH_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder")}
         return Scene(variables=variables, files=files, warnings=warnings)

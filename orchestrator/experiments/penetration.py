@@ -21,7 +21,7 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
 from orchestrator.experiments.meshes import cone, open_cylinder, stl_text, translated
@@ -78,8 +78,7 @@ class Penetration(Experiment):
             ]
         )
         files[ROD_FILE] = stl_text(rod, "rod")
-        rod_warning = particles_across_warning("rod diameter", 2.0 * rod_radius, 2.0 * r_max)
-        warnings += [rod_warning] if rod_warning else []
+        warnings += across_warnings({"rod diameter": 2.0 * rod_radius}, 2.0 * r_max)
         sample_steps = steps(1e-3 / g.samples_per_mm / g.speed, dt)
         rod_top = tip_height + shaft
         box = variables["box"]

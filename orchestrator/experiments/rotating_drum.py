@@ -27,7 +27,8 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    particles_across_warning,
+    across_warnings,
+    free_fall_time,
     steps,
 )
 from orchestrator.experiments.meshes import closed_drum, stl_text
@@ -36,6 +37,7 @@ from orchestrator.experiments.sizing import (
     DRUM_INSERT_PACKING,
     clearance,
     solid_volume,
+    velocity_bound,
 )
 from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.dump import read_dump_frames
@@ -137,22 +139,13 @@ class RotatingDrum(Experiment):
                 "larger diameter",
                 field="geometry.particles",
             )
-        warnings = [
-            w
-            for w in (
-                particles_across_warning("diameter", 2 * radius, 2 * r_max),
-                particles_across_warning("length", length, 2 * r_max),
-                froude_warning(g.froude),
-            )
-            if w
-        ]
+        warnings = across_warnings({"diameter": 2 * radius, "length": length}, 2 * r_max)
+        froude = froude_warning(g.froude)
+        warnings += [froude] if froude else []
         spin_up_time = g.spin_up_revolutions * dims.period
         measure_time = g.measure_revolutions * dims.period
         frame_steps = steps(measure_time / g.frames, dt)
         margin = 3.0 * r_max
-        velocity_bound = (
-            10.0 * math.sqrt(2.0 * GRAVITY * 2 * radius) + dims.angular_velocity * radius
-        )
         variables: dict[str, Any] = {
             "box": [
                 -radius - margin,
@@ -175,14 +168,14 @@ class RotatingDrum(Experiment):
             "inside_ylo": -length / 2 - r_max,
             "inside_yhi": length / 2 + r_max,
             "particles": g.particles,
-            "fill_min_steps": steps(2.0 * math.sqrt(4.0 * radius / GRAVITY), dt),
+            "fill_min_steps": steps(2.0 * free_fall_time(2 * radius), dt),
             "period": dims.period,
             "angular_velocity": dims.angular_velocity,
             "froude": g.froude,
             "spin_up_steps": steps(spin_up_time, dt),
             "frame_steps": frame_steps,
             "measure_steps": frame_steps * g.frames,
-            "velocity_bound": velocity_bound,
+            "velocity_bound": velocity_bound(2 * radius) + dims.angular_velocity * radius,
         }
         files = {MESH_FILE: stl_text(closed_drum(radius, length, segments=48), "drum")}
         return Scene(variables=variables, files=files, warnings=warnings)

@@ -26,14 +26,13 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import Experiment, Scene, steps
+from orchestrator.experiments.base import Experiment, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import plate, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
     TALLY_FILE,
     BedLayout,
     FlowRigGeometry,
-    across_warnings,
     bed_layout,
     clearance,
     depth_extent,

@@ -22,8 +22,8 @@ from pydantic import Field
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import (
     Geometry,
+    across_warnings,
     free_fall_time,
-    particles_across_warning,
     steps,
 )
 from orchestrator.experiments.meshes import open_cylinder, stl_text
@@ -197,17 +197,10 @@ def cylinder_bed(spec, dt: float) -> tuple[dict[str, Any], dict[str, str], list[
         "insert_zhi": insert_zhi,
         "particles": particles_for(solid, spec.material),
         "fill_min_steps": steps(fill_time(insert_zhi), dt),
-        "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * cylinder_height) + 1.0,
+        "velocity_bound": velocity_bound(cylinder_height) + 1.0,
     }
     files = {CYLINDER_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder")}
-    warnings = [
-        w
-        for w in (
-            particles_across_warning("diameter", diameter, 2.0 * r_max),
-            particles_across_warning("bed height", bed_height, 2.0 * r_max),
-        )
-        if w
-    ]
+    warnings = across_warnings({"diameter": diameter, "bed height": bed_height}, 2.0 * r_max)
     return variables, files, warnings
 
 
@@ -255,14 +248,6 @@ def wrapped_depth(frame: ParticleFrame, depth: float) -> ParticleFrame:
 def velocity_bound(height: float) -> float:
     """A speed no particle reaches in a rig of ``height`` unless the run is unstable."""
     return 10.0 * math.sqrt(2.0 * GRAVITY * height)
-
-
-def across_warnings(sizes: dict[str, float], particle_diameter: float) -> list[str]:
-    """The particles-across warnings (chapter §1.5.2) for every named rig dimension."""
-    found = (
-        particles_across_warning(name, size, particle_diameter) for name, size in sizes.items()
-    )
-    return [w for w in found if w]
 
 
 def require(condition: bool, field: str, message: str) -> None:
