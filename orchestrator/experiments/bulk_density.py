@@ -9,7 +9,6 @@ runs (``orchestrator.calibrate.density``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -21,12 +20,18 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    free_fall_time,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
-from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    clearance,
+    fill_time,
+    insertion_region,
+    particles_for,
+    settled_solid,
+    solid_volume,
+    velocity_bound,
+)
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.layout import FINAL_DUMP
@@ -73,7 +78,7 @@ def rig(spec) -> BulkDensityRig:
     width = g.width if g.width is not None else g.width_diameters * diameter
     height = g.height if g.height is not None else g.height_diameters * diameter
     bulk_volume = g.overfill * width * width * height
-    particles = math.ceil(bulk_volume * BED_PACKING / mean_particle_volume(spec.material))
+    particles = particles_for(settled_solid(bulk_volume), spec.material)
     return BulkDensityRig(width=width, height=height, particles=particles)
 
 
@@ -97,26 +102,17 @@ class BulkDensity(Experiment):
         r_max = spec.material.max_radius
         diameter = 2.0 * r_max
         half = r.width / 2.0
-        fill_half = half - 1.05 * r_max
+        fill_half = half - clearance(r_max)
         if fill_half <= r_max:
             raise ConfigError(
                 f"geometry.width: {r.width:.4g} m cannot hold particles of radius {r_max:.4g} m; "
                 "give a width of at least 4 particle diameters",
                 field="geometry.width",
             )
-        solid_volume = r.particles * mean_particle_volume(spec.material)
-        insert_zlo = 1.05 * r_max
-        insert_zhi = insert_zlo + solid_volume / INSERT_PACKING / (2.0 * fill_half) ** 2
+        solid = solid_volume(r.particles, spec.material)
+        insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, (2.0 * fill_half) ** 2)
         box_top = max(insert_zhi, r.height) + 4.0 * r_max
-        warnings = [
-            w
-            for w in (
-                particles_across_warning("width", r.width, diameter),
-                particles_across_warning("height", r.height, diameter),
-            )
-            if w
-        ]
-        fill_time = 2.0 * free_fall_time(insert_zhi) + 0.05
+        warnings = across_warnings({"width": r.width, "height": r.height}, diameter)
         outer = half + 2 * r_max
         variables: dict[str, Any] = {
             "box": [-outer, outer, -outer, outer, -2 * r_max, box_top],
@@ -127,8 +123,8 @@ class BulkDensity(Experiment):
             "insert_zlo": insert_zlo,
             "insert_zhi": insert_zhi,
             "particles": r.particles,
-            "fill_min_steps": steps(fill_time, dt),
-            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * box_top),
+            "fill_min_steps": steps(fill_time(insert_zhi), dt),
+            "velocity_bound": velocity_bound(box_top),
             "filled_dump": FILLED_DUMP,
         }
         return Scene(variables=variables, warnings=warnings)

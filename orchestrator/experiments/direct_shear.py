@@ -18,7 +18,6 @@ the peak shear stresses.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -29,13 +28,19 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    free_fall_time,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
-from orchestrator.experiments.lifting_cylinder import BED_PACKING, INSERT_PACKING
 from orchestrator.experiments.meshes import box_sides, plate, rectangular_frame, stl_text
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    clearance,
+    fill_time,
+    insertion_region,
+    particles_for,
+    settled_solid,
+    velocity_bound,
+    wall_top,
+)
 from orchestrator.io.series import read_series
 from orchestrator.measures.shear import shear_test, yield_locus
 
@@ -113,12 +118,11 @@ class DirectShear(Experiment):
         c = cell_layout(spec)
         r_max = spec.material.max_radius
         half = c["width"] / 2.0
-        solid = c["area"] * c["height"] * BED_PACKING
-        particles = math.ceil(solid / mean_particle_volume(spec.material))
-        fill_half = half - 1.05 * r_max
-        insert_zlo = 1.05 * r_max
-        insert_zhi = insert_zlo + solid / INSERT_PACKING / (2.0 * fill_half) ** 2
-        wall_top = insert_zhi + 2.0 * r_max
+        solid = settled_solid(c["area"] * c["height"])
+        particles = particles_for(solid, spec.material)
+        fill_half = half - clearance(r_max)
+        insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, (2.0 * fill_half) ** 2)
+        top = wall_top(insert_zhi, r_max)
         plane = c["shear_plane"]
         gap = HALF_GAP_RADII * r_max
         cells = []
@@ -128,7 +132,7 @@ class DirectShear(Experiment):
             y = k * c["pitch"]
             inner = (-half, half, y - half, y + half)
             lower = np.concatenate([plate(*inner, 0.0), box_sides(*inner, 0.0, plane)])
-            upper.append(box_sides(*inner, plane + gap, wall_top))
+            upper.append(box_sides(*inner, plane + gap, top))
             lid = plate(*_shrunk(inner, 0.1 * r_max), 0.0)
             meshes = {
                 LOWER_FILE: lower,
@@ -163,17 +167,10 @@ class DirectShear(Experiment):
         margin = c["flange"] + 2.0 * r_max
         y_last = (len(g.normal_stresses) - 1) * c["pitch"]
         x_edge = half + margin
-        warnings = [
-            w
-            for w in (
-                particles_across_warning("width", c["width"], 2.0 * r_max),
-                particles_across_warning("height", c["height"], 2.0 * r_max),
-            )
-            if w
-        ]
+        warnings = across_warnings({"width": c["width"], "height": c["height"]}, 2.0 * r_max)
         sample_steps = steps(1e-3 / g.samples_per_mm / g.shear_speed, dt)
         variables: dict[str, Any] = {
-            "box": [-x_edge, x_edge, -x_edge, y_last + x_edge, -2.0 * r_max, wall_top + 4 * r_max],
+            "box": [-x_edge, x_edge, -x_edge, y_last + x_edge, -2.0 * r_max, top + 4 * r_max],
             "skin": r_max,
             "cells": cells,
             "upper_file": UPPER_FILE,
@@ -182,9 +179,9 @@ class DirectShear(Experiment):
             "insert_zlo": insert_zlo,
             "insert_zhi": insert_zhi,
             "particles": particles,
-            "fill_min_steps": steps(2.0 * free_fall_time(insert_zhi) + 0.05, dt),
+            "fill_min_steps": steps(fill_time(insert_zhi), dt),
             "consolidate_min_steps": steps(CONSOLIDATE_MIN_S, dt),
-            "velocity_bound": 10.0 * math.sqrt(2.0 * GRAVITY * wall_top) + 1.0,
+            "velocity_bound": velocity_bound(top) + 1.0,
             "lid_clearance": 0.1 * r_max,
             "servo_speed": g.servo_speed,
             "servo_gain": g.servo_gain,

@@ -31,21 +31,24 @@ import numpy as np
 from pydantic import Field
 
 from orchestrator.errors import MeasureError
-from orchestrator.experiments.base import Experiment, Geometry, Scene, free_fall_time, steps
-from orchestrator.experiments.lifting_cylinder import BED_PACKING
+from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import frustum, stl_text
 from orchestrator.experiments.sizing import (
     SERIES_FILE,
     FrameSeries,
-    across_warnings,
+    clearance,
     domain,
-    insert_height,
+    drain_time,
+    fill_time,
+    insertion_region,
     read_frame_and_series,
     require,
     scaled,
+    settled_volume,
+    solid_volume,
     velocity_bound,
+    wall_top,
 )
-from orchestrator.inputs.derived import mean_particle_volume
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.measures.aor import MIN_PARTICLES, angle_of_repose
 from orchestrator.measures.density import particle_masses
@@ -98,8 +101,8 @@ def layout(spec) -> FunnelLayout:
     g: FunnelGeometry = spec.geometry
     r = spec.material.max_radius
     d = 2.0 * r
-    solid = g.particles * mean_particle_volume(spec.material)
-    bed = solid / BED_PACKING
+    solid = solid_volume(g.particles, spec.material)
+    bed = settled_volume(solid)
     tan_half = math.tan(math.radians(g.half_angle_deg))
     outlet_radius = scaled(g.outlet_diameter, 10.0, d) / 2
     require(
@@ -120,9 +123,8 @@ def layout(spec) -> FunnelLayout:
     outlet_z = scaled(g.drop_height, 4.0 * outlet_radius / d, d)
     require(outlet_z >= 2 * d, "drop_height", f"{outlet_z:.4g} m is below 2 particle diameters")
     cone_top_z = outlet_z + (top_radius - outlet_radius) / tan_half
-    fill_radius = top_radius - 1.05 * r
-    insert_zlo = cone_top_z + 1.05 * r
-    insert_zhi = insert_zlo + insert_height(g.particles, spec.material, math.pi * fill_radius**2)
+    fill_radius = top_radius - clearance(r)
+    insert_zlo, insert_zhi = insertion_region(cone_top_z, r, solid, math.pi * fill_radius**2)
     low_heap_radius = (3.0 * bed / (math.pi * math.tan(math.radians(LOW_ANGLE_DEG)))) ** (1 / 3)
     half_width = g.floor_half_width or max(1.5 * low_heap_radius, top_radius + 2 * d)
     require(
@@ -138,7 +140,7 @@ def layout(spec) -> FunnelLayout:
         cone_top_z=cone_top_z,
         insert_zlo=insert_zlo,
         insert_zhi=insert_zhi,
-        top=insert_zhi + 2.0 * r,
+        top=wall_top(insert_zhi, r),
         floor_half_width=half_width,
     )
 
@@ -185,15 +187,15 @@ class Funnel(Experiment):
             "outlet_radius": lay.outlet_radius,
             "outlet_z": lay.outlet_z,
             "plug_z": lay.outlet_z - 0.1 * r,
-            "fill_radius": lay.top_radius - 1.05 * r,
+            "fill_radius": lay.top_radius - clearance(r),
             "insert_zlo": lay.insert_zlo,
             "insert_zhi": lay.insert_zhi,
             "funnel_region_radius": lay.top_radius + 2 * r,
             "heap_ceiling": lay.heap_ceiling,
             "top": lay.top,
             "particles": g.particles,
-            "fill_min_steps": steps(free_fall_time(lay.insert_zhi - lay.outlet_z) + 0.05, dt),
-            "discharge_min_steps": steps(2.0 * free_fall_time(lay.outlet_z) + 0.1, dt),
+            "fill_min_steps": steps(fill_time(lay.insert_zhi - lay.outlet_z, falls=1.0), dt),
+            "discharge_min_steps": steps(drain_time(lay.outlet_z), dt),
             "sample_steps": steps(g.sample_interval_s, dt),
             "velocity_bound": velocity_bound(fall),
         }

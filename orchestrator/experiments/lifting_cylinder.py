@@ -19,22 +19,24 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    free_fall_time,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
 from orchestrator.experiments.meshes import open_cylinder, stl_text
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    clearance,
+    fill_time,
+    insert_height,
+    settled_volume,
+    solid_volume,
+    velocity_bound,
+    wall_top,
+)
 from orchestrator.io.dump import read_dump
 from orchestrator.io.frame import ParticleFrame
 from orchestrator.layout import FINAL_DUMP
 from orchestrator.measures.aor import angle_of_repose
 
-#: Solid fractions used only to size the rig: the settled bed (poured spheres), and what
-#: the random insertion reaches reliably (insert/pack under-fills near 0.3, and split over
-#: two MPI ranks already at 0.25).
-BED_PACKING = 0.6
-INSERT_PACKING = 0.2
 MESH_FILE = "cylinder.stl"
 
 
@@ -70,27 +72,25 @@ class LiftingCylinder(Experiment):
     def scene(self, spec, dt: float) -> Scene:
         g: LiftingCylinderGeometry = spec.geometry
         r_max = spec.material.max_radius
-        solid_volume = g.particles * mean_particle_volume(spec.material)
-        bed_volume = solid_volume / BED_PACKING
+        solid = solid_volume(g.particles, spec.material)
+        bed_volume = settled_volume(solid)
         if g.diameter is None:
             diameter = (4.0 * bed_volume / (math.pi * g.fill_aspect)) ** (1.0 / 3.0)
         else:
             diameter = g.diameter
         radius = diameter / 2.0
         fill_height = bed_volume / (math.pi * radius**2)
-        fill_radius = radius - 1.05 * r_max
+        fill_radius = radius - clearance(r_max)
         if fill_radius <= r_max:
             raise_small_rig(diameter, r_max)
-        insert_height = solid_volume / INSERT_PACKING / (math.pi * fill_radius**2)
-        insert_zlo = 1.05 * r_max
-        insert_zhi = insert_zlo + insert_height
-        cylinder_height = insert_zhi + 2.0 * r_max
+        insert_depth = insert_height(solid, math.pi * fill_radius**2)
+        insert_zlo = clearance(r_max)
+        insert_zhi = insert_zlo + insert_depth
+        cylinder_height = wall_top(insert_zhi, r_max)
         lift_distance = g.lift_margin * fill_height + 4.0 * r_max
         half_width = g.floor_extent * radius
         box_top = cylinder_height + lift_distance + 4.0 * r_max
-        velocity_bound = 10.0 * math.sqrt(2.0 * GRAVITY * box_top) + g.lift_speed
-        warnings = [w for w in [particles_across_warning("diameter", diameter, 2.0 * r_max)] if w]
-        fill_time = 2.0 * free_fall_time(insert_height) + 0.05
+        warnings = across_warnings({"diameter": diameter}, 2.0 * r_max)
         variables: dict[str, Any] = {
             "box": [
                 -half_width - 2 * r_max,
@@ -109,11 +109,11 @@ class LiftingCylinder(Experiment):
             "insert_zlo": insert_zlo,
             "insert_zhi": insert_zhi,
             "particles": g.particles,
-            "fill_min_steps": steps(fill_time, dt),
+            "fill_min_steps": steps(fill_time(insert_depth), dt),
             "lift_speed": g.lift_speed,
             "lift_distance": lift_distance,
             "lift_steps": steps(lift_distance / g.lift_speed, dt),
-            "velocity_bound": velocity_bound,
+            "velocity_bound": velocity_bound(box_top) + g.lift_speed,
         }
         files = {MESH_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder")}
         return Scene(variables=variables, files=files, warnings=warnings)

@@ -21,11 +21,11 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    particles_across_warning,
+    across_warnings,
     steps,
 )
-from orchestrator.experiments.cylinder_bed import bed_size, cylinder_bed
 from orchestrator.experiments.meshes import cone, open_cylinder, stl_text, translated
+from orchestrator.experiments.sizing import bed_size, cylinder_bed
 from orchestrator.io.series import read_series
 from orchestrator.measures.penetration import penetration_curve
 
@@ -78,8 +78,7 @@ class Penetration(Experiment):
             ]
         )
         files[ROD_FILE] = stl_text(rod, "rod")
-        rod_warning = particles_across_warning("rod diameter", 2.0 * rod_radius, 2.0 * r_max)
-        warnings += [rod_warning] if rod_warning else []
+        warnings += across_warnings({"rod diameter": 2.0 * rod_radius}, 2.0 * r_max)
         sample_steps = steps(1e-3 / g.samples_per_mm / g.speed, dt)
         rod_top = tip_height + shaft
         box = variables["box"]

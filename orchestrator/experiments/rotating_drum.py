@@ -27,11 +27,19 @@ from orchestrator.experiments.base import (
     Experiment,
     Geometry,
     Scene,
-    particles_across_warning,
+    across_warnings,
+    free_fall_time,
     steps,
 )
 from orchestrator.experiments.meshes import closed_drum, stl_text
-from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
+from orchestrator.experiments.sizing import (
+    BED_PACKING,
+    DRUM_INSERT_PACKING,
+    clearance,
+    solid_volume,
+    velocity_bound,
+)
+from orchestrator.inputs.derived import GRAVITY
 from orchestrator.io.dump import read_dump_frames
 from orchestrator.io.series import read_series
 from orchestrator.measures.drum import (
@@ -40,8 +48,6 @@ from orchestrator.measures.drum import (
     froude_number,
 )
 
-BED_PACKING = 0.6
-INSERT_PACKING = 0.25
 #: Chapter Table 1.2: the rolling regime in which the drum test should run.
 ROLLING_REGIME = (1.0e-4, 1.0e-2)
 MESH_FILE = "drum.stl"
@@ -86,7 +92,7 @@ def drum_dimensions(spec) -> DrumDimensions:
     d_max = 2.0 * spec.material.max_radius
     length = g.length if g.length is not None else 10.0 * d_max
     if g.diameter is None:
-        solid = g.particles * mean_particle_volume(spec.material)
+        solid = solid_volume(g.particles, spec.material)
         drum_volume = solid / (BED_PACKING * g.fill_fraction)
         radius = math.sqrt(drum_volume / (math.pi * length))
     else:
@@ -114,8 +120,8 @@ class RotatingDrum(Experiment):
         r_max = spec.material.max_radius
         dims = drum_dimensions(spec)
         radius, length = dims.radius, dims.length
-        fill_radius = radius - 1.05 * r_max
-        fill_length = length - 2.1 * r_max
+        fill_radius = radius - clearance(r_max)
+        fill_length = length - 2 * clearance(r_max)
         if fill_radius <= 2 * r_max or fill_length <= 2 * r_max:
             raise ConfigError(
                 f"geometry: a drum of diameter {2 * radius:.4g} m and length {length:.4g} m "
@@ -123,32 +129,23 @@ class RotatingDrum(Experiment):
                 "diameters in both",
                 field="geometry.length" if fill_length <= 2 * r_max else "geometry.diameter",
             )
-        solid = g.particles * mean_particle_volume(spec.material)
-        capacity = INSERT_PACKING * math.pi * fill_radius**2 * fill_length
+        solid = solid_volume(g.particles, spec.material)
+        capacity = DRUM_INSERT_PACKING * math.pi * fill_radius**2 * fill_length
         if solid > capacity:
             raise ConfigError(
                 f"geometry.particles: {g.particles} particles ({solid:.3g} m3 solid) do not fit "
-                f"the drum's insertion volume at the reachable packing {INSERT_PACKING} "
+                f"the drum's insertion volume at the reachable packing {DRUM_INSERT_PACKING} "
                 f"(at most {capacity:.3g} m3); lower particles or fill_fraction, or give a "
                 "larger diameter",
                 field="geometry.particles",
             )
-        warnings = [
-            w
-            for w in (
-                particles_across_warning("diameter", 2 * radius, 2 * r_max),
-                particles_across_warning("length", length, 2 * r_max),
-                froude_warning(g.froude),
-            )
-            if w
-        ]
+        warnings = across_warnings({"diameter": 2 * radius, "length": length}, 2 * r_max)
+        froude = froude_warning(g.froude)
+        warnings += [froude] if froude else []
         spin_up_time = g.spin_up_revolutions * dims.period
         measure_time = g.measure_revolutions * dims.period
         frame_steps = steps(measure_time / g.frames, dt)
         margin = 3.0 * r_max
-        velocity_bound = (
-            10.0 * math.sqrt(2.0 * GRAVITY * 2 * radius) + dims.angular_velocity * radius
-        )
         variables: dict[str, Any] = {
             "box": [
                 -radius - margin,
@@ -171,14 +168,14 @@ class RotatingDrum(Experiment):
             "inside_ylo": -length / 2 - r_max,
             "inside_yhi": length / 2 + r_max,
             "particles": g.particles,
-            "fill_min_steps": steps(2.0 * math.sqrt(4.0 * radius / GRAVITY), dt),
+            "fill_min_steps": steps(2.0 * free_fall_time(2 * radius), dt),
             "period": dims.period,
             "angular_velocity": dims.angular_velocity,
             "froude": g.froude,
             "spin_up_steps": steps(spin_up_time, dt),
             "frame_steps": frame_steps,
             "measure_steps": frame_steps * g.frames,
-            "velocity_bound": velocity_bound,
+            "velocity_bound": velocity_bound(2 * radius) + dims.angular_velocity * radius,
         }
         files = {MESH_FILE: stl_text(closed_drum(radius, length, segments=48), "drum")}
         return Scene(variables=variables, files=files, warnings=warnings)
