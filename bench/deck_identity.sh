@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 base=${1:-HEAD}
-python=${PYTHON:-.venv/bin/python}
+python=$(realpath "${PYTHON:-.venv/bin/python}")
 tmp=$(mktemp -d)
 trap 'git worktree remove --force "$tmp/base" >/dev/null 2>&1 || true; rm -rf "$tmp"' EXIT
 git worktree add --detach -q "$tmp/base" "$base"
@@ -16,7 +16,7 @@ render_all() {  # render_all TREE OUT
   for wf in workflows/*.yaml; do
     name=$(basename "$wf" .yaml)
     (cd "$tree" && PYTHONPATH="$tree" DEMCAL_TEMPLATES="$tree/templates" \
-      "$OLDPWD/$python" -m orchestrator render "$wf" --out "$out/$name" >/dev/null 2>&1) \
+      "$python" -m orchestrator render "$wf" --out "$out/$name" >/dev/null 2>&1) \
       || echo "render failed" > "$out/$name.failed"
   done
 }

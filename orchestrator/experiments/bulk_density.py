@@ -16,13 +16,7 @@ from typing import Any, ClassVar
 from pydantic import Field
 
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import (
-    Experiment,
-    Geometry,
-    Scene,
-    across_warnings,
-    steps,
-)
+from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.sizing import (
     clearance,
     fill_time,

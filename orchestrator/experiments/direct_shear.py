@@ -24,13 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import (
-    Experiment,
-    Geometry,
-    Scene,
-    across_warnings,
-    steps,
-)
+from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import box_sides, plate, rectangular_frame, stl_text
 from orchestrator.experiments.sizing import (
     clearance,

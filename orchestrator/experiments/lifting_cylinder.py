@@ -15,13 +15,7 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
-from orchestrator.experiments.base import (
-    Experiment,
-    Geometry,
-    Scene,
-    across_warnings,
-    steps,
-)
+from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import open_cylinder, stl_text
 from orchestrator.experiments.sizing import (
     clearance,

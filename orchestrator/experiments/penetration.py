@@ -17,13 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import Field
 
-from orchestrator.experiments.base import (
-    Experiment,
-    Geometry,
-    Scene,
-    across_warnings,
-    steps,
-)
+from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import cone, open_cylinder, stl_text, translated
 from orchestrator.experiments.sizing import bed_size, cylinder_bed
 from orchestrator.io.series import read_series

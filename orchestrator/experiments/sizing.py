@@ -20,12 +20,7 @@ import numpy as np
 from pydantic import Field
 
 from orchestrator.errors import ConfigError
-from orchestrator.experiments.base import (
-    Geometry,
-    across_warnings,
-    free_fall_time,
-    steps,
-)
+from orchestrator.experiments.base import Geometry, across_warnings, free_fall_time, steps
 from orchestrator.experiments.meshes import open_cylinder, stl_text
 from orchestrator.inputs.derived import GRAVITY, mean_particle_volume
 from orchestrator.io.dump import read_dump

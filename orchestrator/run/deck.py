@@ -182,7 +182,7 @@ def clump_insertions(text: str) -> str:
     the packing. ``maxattempt``: the overlap check sees each sphere, so clumps fill a
     region less densely; with the default 50 attempts per particle, 200 tri_pyramid clumps
     of overlap 0.2 filled only 189 places at the experiments' insertion solid fraction of
-    0.2 (lifting_cylinder.INSERT_PACKING), with 1000 all of them. The experiments'
+    0.2 (sizing.INSERT_PACKING), with 1000 all of them. The experiments'
     templates need not know.
     """
 
