@@ -5,8 +5,7 @@ import json
 import pytest
 import yaml
 
-from orchestrator.api import run_once
-from orchestrator.calibrate.loop import analyse, calibrate
+from orchestrator.api import analyse, calibrate, run_once
 from orchestrator.sweep.ledger import Ledger
 from tests.conftest import REPO
 

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from orchestrator.io.dump import read_dump_frames
 from orchestrator.io.enginelog import parse_log
@@ -20,8 +21,13 @@ PARTICLES = 500
 
 @pytest.fixture(scope="module")
 def drums(tmp_path_factory) -> dict[float, dict]:
-    """The smoke deck at sliding friction 0.2 and 0.7 (rolling friction 0.02)."""
-    return run_levels(SMOKE, tmp_path_factory, "sliding_friction", (0.2, 0.7))
+    """The smoke deck at sliding friction 0.2 and 0.7 (rolling friction 0.02), keeping the
+    measured frames (a run keeps only its final frame by default)."""
+    data = yaml.safe_load(SMOKE.read_text())
+    data["output"] = {"keep_dumps": "all"}
+    workflow = tmp_path_factory.mktemp("workflow") / SMOKE.name
+    workflow.write_text(yaml.safe_dump(data))
+    return run_levels(workflow, tmp_path_factory, "sliding_friction", (0.2, 0.7))
 
 
 def test_both_runs_complete_in_the_rolling_regime_with_a_plausible_angle(drums):
