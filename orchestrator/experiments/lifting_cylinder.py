@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 
 from pydantic import Field
 
+from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Experiment, Geometry, Scene, across_warnings, steps
 from orchestrator.experiments.meshes import open_cylinder, stl_text
 from orchestrator.experiments.sizing import (
@@ -124,8 +125,6 @@ class LiftingCylinder(Experiment):
 
 
 def raise_small_rig(diameter: float, r_max: float) -> None:
-    from orchestrator.errors import ConfigError
-
     raise ConfigError(
         f"geometry.diameter: {diameter:.4g} m cannot hold particles of radius {r_max:.4g} m; "
         "give a diameter of at least 4 particle diameters",

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import jinja2
 
 from orchestrator.errors import ConfigError
+from orchestrator.experiments import get_experiment
 from orchestrator.experiments.base import Scene, modelled_spec, steps
 from orchestrator.inputs.derived import GRAVITY, particle_volume_of, timestep
 from orchestrator.inputs.parameters import PARAMETERS
@@ -199,8 +200,6 @@ def clump_insertions(text: str) -> str:
 
 def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
     """The deck text of ``spec`` with the experiment's scene and the time step."""
-    from orchestrator.experiments import get_experiment
-
     requested = spec
     spec = modelled_spec(spec)
     experiment = get_experiment(spec.experiment)

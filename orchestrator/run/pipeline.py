@@ -15,6 +15,7 @@ from typing import Any
 
 from orchestrator.errors import Error, SimulationError
 from orchestrator.experiments import get_experiment
+from orchestrator.inputs.parameters import parameter_values
 from orchestrator.layout import RUN_RESULT_NAME, SPEC_NAME
 from orchestrator.run.checks import final_frame_checks
 from orchestrator.run.deck import RenderedDeck, render
@@ -59,27 +60,13 @@ class RunResult:
         return out
 
 
-def contact_parameters(spec: RunSpec) -> dict[str, float]:
-    """The calibratable values the run used (all of them, not only the free ones)."""
-    from orchestrator.inputs.parameters import PARAMETERS
-
-    values = {}
-    for name, info in PARAMETERS.items():
-        section = spec.contact if info.section == "contact" else spec.material
-        value = getattr(section, name, None)
-        if name == "wall_restitution":
-            value = spec.contact.wall_restitution_value
-        values[name] = value
-    return values
-
-
 def unfinished_result(spec: RunSpec, run_dir: Path) -> RunResult:
     """The result of ``spec`` before anything succeeded: failed, with no kind yet."""
     return RunResult(
         run_id=spec.run_id,
         experiment=spec.experiment,
         label=spec.label,
-        parameters=contact_parameters(spec),
+        parameters=parameter_values(spec.material, spec.contact),
         seed=spec.seed,
         status="failed",
         run_dir=str(run_dir),

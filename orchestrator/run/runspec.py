@@ -9,10 +9,13 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from orchestrator.experiments import get_experiment
 from orchestrator.inputs.contact import Contact
 from orchestrator.inputs.engine import EngineConfig
 from orchestrator.inputs.fidelity import Fidelity
 from orchestrator.inputs.material import Material
+from orchestrator.run.deck import template_sha256
+from orchestrator.run.engine import engine_version
 from orchestrator.workflow.schema import Workflow
 
 #: The version of the run-id recipe (``RunSpec.canonical``). Version 2 hashes every field
@@ -74,10 +77,6 @@ def build_specs(
     seed: int | None = None,
 ) -> list[RunSpec]:
     """One RunSpec per selected experiment at the workflow's values plus ``values``."""
-    from orchestrator.experiments import get_experiment
-    from orchestrator.run.deck import template_sha256
-    from orchestrator.run.engine import engine_version
-
     values = dict(values or {})
     resolved = workflow.with_values(values) if values else workflow
     chosen = (
