@@ -6,7 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 base=${1:-HEAD}
-python=$(realpath "${PYTHON:-.venv/bin/python}")
+python=${PYTHON:-.venv/bin/python}
+python="$(cd "$(dirname "$python")" && pwd)/$(basename "$python")"  # absolute, links kept
 tmp=$(mktemp -d)
 trap 'git worktree remove --force "$tmp/base" >/dev/null 2>&1 || true; rm -rf "$tmp"' EXIT
 git worktree add --detach -q "$tmp/base" "$base"
@@ -17,7 +18,7 @@ render_all() {  # render_all TREE OUT
     name=$(basename "$wf" .yaml)
     (cd "$tree" && PYTHONPATH="$tree" DEMCAL_TEMPLATES="$tree/templates" \
       "$python" -m orchestrator render "$wf" --out "$out/$name" >/dev/null 2>&1) \
-      || echo "render failed" > "$out/$name.failed"
+      || { mkdir -p "$out"; echo "render failed" > "$out/$name.failed"; }
   done
 }
 render_all "$tmp/base" "$tmp/before"
