@@ -34,7 +34,8 @@ from orchestrator.run.pipeline import RunResult
 from orchestrator.run.rundir import RunDir
 from orchestrator.run.runspec import build_specs
 from orchestrator.stages import StagedCalibration, run_stages
-from orchestrator.sweep.launcher import Progress, SweepReport, run_sweep
+from orchestrator.sweep.launcher import Progress, SweepReport, repair_ledger, run_sweep
+from orchestrator.sweep.repair import Rebuilt
 from orchestrator.sweep.results import render_results, results_frame, sweep_status
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.schema import Workflow
@@ -127,6 +128,11 @@ def sweep(source, overrides: list[str] | None = None, **options) -> SweepReport:
 def status(out: Path) -> dict[str, Any]:
     """Run counts by status in ``out``'s ledger, and the failures with their reasons."""
     return sweep_status(out)
+
+
+def repair(out: Path) -> Rebuilt:
+    """Rebuild ``out``'s ledger from its run directories (``demcal status --repair``)."""
+    return repair_ledger(out)
 
 
 def results(out: Path, *, aggregate: bool = False) -> pd.DataFrame:

@@ -146,10 +146,15 @@ def sweep(workflow, overrides, workers, executor_kind, scheduler, out, retry_fai
     return STOPPED if report.stopped else 0 if report.ok else 1
 
 
-def status(out: Path, fmt: str) -> int:
-    """Counts of OUT's runs by status, and the failures with their reasons."""
+def status(out: Path, fmt: str, repair: bool) -> int:
+    """Counts of OUT's runs by status, and the failures with their reasons.
+
+    --repair rebuilds OUT's ledger from its run directories (the old file is kept).
+    """
     from orchestrator import api
 
+    if repair:
+        api.repair(out)
     _out(formatting.sweep_status(api.status(out), fmt))
     return 0
 

@@ -69,7 +69,13 @@ SWEEP = [
     click.option("--retry-failed", is_flag=True, help="Run the failed runs again too."),
     FORMAT,
 ]
-STATUS = [OUT_DIR, FORMAT]
+STATUS = [
+    OUT_DIR,
+    FORMAT,
+    click.option(
+        "--repair", is_flag=True, help="Rebuild the ledger from the run directories first."
+    ),
+]
 RESULTS = [
     OUT_DIR,
     click.option(

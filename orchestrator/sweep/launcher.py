@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import json
 import logging
 import os
 import signal
 import threading
+import uuid
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, wait
@@ -25,14 +27,23 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from orchestrator.errors import ConfigError
-from orchestrator.layout import LOCK_NAME, RUNS_DIR
+from orchestrator.errors import ConfigError, RunDirError
+from orchestrator.layout import LEDGER_NAME, LOCK_NAME, RUN_RESULT_NAME, RUNS_DIR, SPEC_NAME
 from orchestrator.run.executors import open_backend
 from orchestrator.run.rundir import RunDir
 from orchestrator.run.runspec import RUN_ID_VERSION, RunSpec, build_specs
 from orchestrator.run.worker import Outcome, run_task
 from orchestrator.sweep.design import parameter_sets, repeat_seeds
-from orchestrator.sweep.ledger import STATUSES, Finished, Ledger, LedgerError, NewRun
+from orchestrator.sweep.ledger import (
+    STATUSES,
+    Finished,
+    Ledger,
+    LedgerDamaged,
+    LedgerError,
+    NewRun,
+)
+from orchestrator.sweep.repair import NOT_RUN_KINDS, Rebuilt, open_ledger, rebuild
+from orchestrator.sweep.repair import entry as ledger_entry
 from orchestrator.sweep.results import failure_summary
 from orchestrator.workflow.configs import ExecutorConfig
 from orchestrator.workflow.load import load_workflow
@@ -178,14 +189,16 @@ def run_sweep(
     out_dir = Path(out) if out is not None else workflow.output_dir
     stop = stop or threading.Event()
     signals = stop_on_signals(stop) if handle_signals else contextlib.nullcontext()
-    with signals, _exclusive(out_dir), Ledger.of(out_dir) as ledger:
+    with signals, _exclusive(out_dir), open_ledger(out_dir) as ledger:
         _note_run_id_version(ledger, out_dir)
         specs = plan(workflow, points, repeats, experiments)
-        runs, refused = _prepare(specs, out_dir / RUNS_DIR)
         ledger.add(_new_run(spec) for spec in specs)
-        skip = {"complete", "failed"} if not retry_failed else {"complete"}
-        states = {row["id"]: row["status"] for row in ledger.rows()}
-        todo = [spec for spec in specs if states[spec.run_id] not in skip]
+        _forget_never_run(ledger, out_dir, specs)
+        _check_cached(ledger, out_dir / RUNS_DIR, specs)
+        runs, refused = _prepare(specs, out_dir / RUNS_DIR)
+        _adopt_results(ledger, runs, specs)
+        rows = {row["id"]: row for row in ledger.rows()}
+        todo = [spec for spec in specs if not _cached(rows[spec.run_id], retry_failed)]
         progress = Progress(total=len(specs), cached=len(specs) - len(todo), todo=len(todo))
         launcher = _Launcher(ledger, runs, workflow.keep_dumps, progress, on_progress)
         for spec in todo:
@@ -214,6 +227,86 @@ def run_sweep(
         counts[row["status"]] += 1
     failures = [failure_summary(row) for row in rows if row["status"] == "failed"]
     return SweepReport(out_dir, progress, counts, failures, stopped=launcher.stopped, rows=rows)
+
+
+def _cached(row: dict[str, Any], retry_failed: bool) -> bool:
+    """Whether a run stays as the ledger has it: complete, or failed (unless retried);
+    a failure that never started an engine (``missing_engine``) is no result."""
+    if row["status"] == "complete":
+        return True
+    if row["status"] == "failed":
+        return not retry_failed and row["failure_kind"] not in NOT_RUN_KINDS
+    return False
+
+
+def _check_cached(ledger: Ledger, root: Path, specs: list[RunSpec]) -> None:
+    """A complete run whose folder lost its result (or whose inputs were changed) is
+    marked missing and runs again; a damaged folder is moved aside, never deleted."""
+    states = {row["id"]: row["status"] for row in ledger.rows("complete")}
+    for spec in specs:
+        if spec.run_id not in states:
+            continue
+        path = root / spec.run_id
+        try:
+            stored = RunDir.open(path).result()
+        except RunDirError as exc:
+            if path.is_dir():
+                aside = root / f".damaged-{spec.run_id[:16]}-{uuid.uuid4().hex[:8]}"
+                path.rename(aside)
+                problem = f"{exc}; moved to {aside.name}"
+            else:
+                problem = f"its run directory {path} is gone"
+        else:
+            if stored is not None and stored.get("status") == "complete":
+                continue
+            problem = f"{path / RUN_RESULT_NAME} is missing"
+        log.warning("%s was recorded complete but %s: running it again", spec.label, problem)
+        ledger.mark_missing(spec.run_id, problem)
+
+
+def _adopt_results(ledger: Ledger, runs: dict[str, RunDir], specs: list[RunSpec]) -> None:
+    """A run folder that holds a complete result the ledger does not know (a ledger
+    lost or replaced since) is recorded from its folder instead of being run again."""
+    rows = {row["id"]: row for row in ledger.rows()}
+    for spec in specs:
+        run = runs.get(spec.run_id)
+        if run is None or rows[spec.run_id]["status"] == "complete":
+            continue
+        stored = run.result()
+        if stored is None or stored.get("status") != "complete":
+            continue
+        entry = ledger_entry(run)
+        if entry is not None:
+            _, end, times = entry
+            log.info("%s: complete in %s; recorded from its folder", spec.label, run.path)
+            ledger.restore(_new_run(spec), end, **times)
+
+
+def _forget_never_run(ledger: Ledger, out_dir: Path, specs: list[RunSpec]) -> None:
+    """Runs recorded while the engine was missing (run id made for engine version
+    ``unknown``) never ran; once the engine is found their ids are no longer planned,
+    so they would stay as failures forever: the ledger forgets them."""
+    found = {s.engine.executable for s in specs if s.engine_version != "unknown"}
+    planned = {s.run_id for s in specs}
+    if not found:
+        return
+    phantoms = []
+    for row in ledger.rows("failed"):
+        if row["failure_kind"] not in NOT_RUN_KINDS or row["id"] in planned:
+            continue
+        try:
+            engine = json.loads((out_dir / row["run_dir"] / SPEC_NAME).read_text())["engine"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        if engine.get("version") == "unknown" and engine.get("executable") in found:
+            phantoms.append(row["id"])
+    if phantoms:
+        ledger.drop(phantoms)
+        log.warning(
+            "forgot %d run(s) recorded while the engine was missing (they never ran; "
+            "the engine is found now)",
+            len(phantoms),
+        )
 
 
 def _prepare(specs: list[RunSpec], root: Path) -> tuple[dict[str, RunDir], dict[str, str]]:
@@ -348,9 +441,24 @@ def _new_run(spec: RunSpec) -> NewRun:
     )
 
 
+def repair_ledger(out_dir: Path) -> Rebuilt:
+    """Rebuild ``out_dir``'s ledger from its run directories (``demcal status --repair``),
+    holding the folder's lock; a readable old ledger is kept as ``.replaced-<time>``."""
+    out_dir = Path(out_dir)
+    with _exclusive(out_dir):
+        tag = "damaged"
+        if (out_dir / LEDGER_NAME).exists():
+            with contextlib.suppress(LedgerDamaged):
+                Ledger.of(out_dir, create=False).close()
+                tag = "replaced"
+        return rebuild(out_dir, tag)
+
+
 @contextlib.contextmanager
 def _exclusive(out_dir: Path) -> Iterator[None]:
-    """One sweep at a time per output directory (the kernel drops the lock if we die)."""
+    """One writer at a time per output folder: ``sweep``, ``run`` (a one-set sweep),
+    ``calibrate``, ``fidelity`` and ``status --repair`` all take this lock (the kernel
+    drops it if the holder dies)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     with open(out_dir / LOCK_NAME, "a+") as handle:
         try:
@@ -359,8 +467,8 @@ def _exclusive(out_dir: Path) -> Iterator[None]:
             handle.seek(0)
             holder = handle.read().strip() or "?"
             raise LedgerError(
-                f"another sweep (pid {holder}) is running in {out_dir}; wait for it to end "
-                "or stop it first"
+                f"another sweep or run (pid {holder}) is using {out_dir}; wait for it to "
+                "end or stop it first"
             ) from None
         handle.seek(0)
         handle.truncate()

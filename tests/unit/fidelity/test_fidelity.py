@@ -6,6 +6,7 @@ import io
 import json
 import math
 import threading
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -22,7 +23,7 @@ from orchestrator.fidelity.ladder import (
 )
 from orchestrator.fidelity.report import apply_recommendation, summarise
 from orchestrator.fidelity.run import run_ladder
-from orchestrator.run.pipeline import RunResult
+from orchestrator.run.pipeline import RunResult, write_result
 from orchestrator.run.worker import Outcome
 from orchestrator.sweep import launcher as sweep_module
 from orchestrator.workflow.configs import FidelityLadderConfig
@@ -83,6 +84,7 @@ class CostTask:
             loop_time_s=0.9 * cost,
             run_dir=run_dir,
         )
+        write_result(Path(run_dir), result)  # as the worker does: the run folder holds it
         return Outcome(result, "testhost", cost)
 
 

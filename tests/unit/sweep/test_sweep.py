@@ -8,6 +8,7 @@ import io
 import json
 import sys
 import threading
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -16,7 +17,7 @@ from orchestrator.cli.commands import main
 from orchestrator.errors import ConfigError, MissingExtraError
 from orchestrator.experiments import get_experiment
 from orchestrator.run.executors import open_backend
-from orchestrator.run.pipeline import RunResult
+from orchestrator.run.pipeline import RunResult, write_result
 from orchestrator.run.worker import Outcome
 from orchestrator.sweep import launcher as sweep_module
 from orchestrator.sweep.launcher import executor_config, run_sweep
@@ -46,6 +47,7 @@ def outcome(spec, run_dir, status="complete", kind=None, reason=None) -> Outcome
         loop_time_s=0.5,
         run_dir=run_dir,
     )
+    write_result(Path(run_dir), result)  # as the worker does: the run folder holds it
     return Outcome(result, "testhost", 0.75)
 
 
