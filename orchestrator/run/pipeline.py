@@ -9,19 +9,23 @@ from __future__ import annotations
 import json
 import logging
 import threading
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 from orchestrator.errors import Error, SimulationError
 from orchestrator.experiments import get_experiment
-from orchestrator.layout import RUN_RESULT_NAME, SPEC_NAME
+from orchestrator.layout import FINAL_DUMP, RUN_RESULT_NAME, SPEC_NAME
 from orchestrator.run.checks import final_frame_checks
 from orchestrator.run.deck import RenderedDeck, render
 from orchestrator.run.engine import Progress, run_engine
 from orchestrator.run.runspec import RunSpec
 
 log = logging.getLogger(__name__)
+
+#: How much older than the engine's start a final frame may look (clock skew).
+CLOCK_SLACK_S = 1.0
 
 
 @dataclass
@@ -41,6 +45,8 @@ class RunResult:
     run_dir: str = ""
     #: measure -> comparison with the workflow's target (filled by the caller that knows them)
     targets: dict[str, dict] = field(default_factory=dict)
+    #: the values the run was asked for (the design's parameters), for a rebuilt ledger
+    values: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -83,6 +89,7 @@ def unfinished_result(spec: RunSpec, run_dir: Path) -> RunResult:
         seed=spec.seed,
         status="failed",
         run_dir=str(run_dir),
+        values=dict(spec.values),
     )
 
 
@@ -105,11 +112,14 @@ def execute(
         run_dir.mkdir(parents=True, exist_ok=True)
         (run_dir / SPEC_NAME).write_text(json.dumps(spec.canonical(), indent=2, sort_keys=True))
     rendered = prepared or render(spec, run_dir)
+    clear_outputs(run_dir)
     result.warnings = list(rendered.warnings)
     for warning in rendered.warnings:
         log.warning("%s: %s", spec.label, warning)
+    started = time.time()
     try:
         engine = run_engine(rendered.deck, spec.engine, on_progress=on_progress, stop=stop)
+        _check_fresh(run_dir / FINAL_DUMP, started)
     except SimulationError as exc:
         result.failure_kind, result.failure_reason = exc.kind, exc.reason
         log.warning("%s failed (%s): %s", spec.label, exc.kind, exc.reason)
@@ -131,6 +141,30 @@ def execute(
     result.status = "complete"
     write_result(run_dir, result)
     return result
+
+
+def clear_outputs(run_dir: Path) -> None:
+    """Remove what an earlier run here left (final frame, result), so that nothing this
+    run does not write can be measured or reported as its own."""
+    for name in (FINAL_DUMP, RUN_RESULT_NAME):
+        (Path(run_dir) / name).unlink(missing_ok=True)
+
+
+def _check_fresh(dump: Path, started: float) -> None:
+    """The final frame must be this run's: written after the engine started (allowing
+    ``CLOCK_SLACK_S`` for a shared file system's clock and coarse time stamps)."""
+    try:
+        written = dump.stat().st_mtime
+    except FileNotFoundError:
+        raise SimulationError(
+            "engine_error", f"the engine wrote no {FINAL_DUMP} although the deck finished"
+        ) from None
+    if written < started - CLOCK_SLACK_S:
+        raise SimulationError(
+            "engine_error",
+            f"{dump} is older than this run (written {started - written:.0f} s before the "
+            "engine started): it is not this run's final frame",
+        )
 
 
 def write_result(run_dir: Path, result: RunResult) -> None:
