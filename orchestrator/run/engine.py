@@ -28,6 +28,7 @@ from orchestrator.errors import SimulationError
 from orchestrator.inputs.engine import EngineConfig
 from orchestrator.io.enginelog import LogSummary, parse_log
 from orchestrator.layout import LOG_NAME, STDERR_NAME, STDOUT_NAME
+from orchestrator.run.supervise import SUPERVISOR_KILLED, die_with_parent, supervised
 
 log = logging.getLogger(__name__)
 
@@ -88,7 +89,7 @@ def run_engine(
     """Run the deck in its own directory; return the parsed log or raise SimulationError."""
     deck = Path(deck).resolve()
     run_dir = deck.parent
-    argv = command(deck, config)
+    argv = supervised(command(deck, config), config.timeout_s)
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
     log_path = run_dir / LOG_NAME
     log_path.unlink(missing_ok=True)
@@ -104,10 +105,13 @@ def run_engine(
             stderr=err,
             stdin=subprocess.DEVNULL,
             env=env,
-            start_new_session=True,
+            start_new_session=True,  # its own group: stopping it ends its children too
+            preexec_fn=die_with_parent(),
         )
         ended_by = _wait(proc, config.timeout_s, log_path, on_progress, stop)
     wall = time.monotonic() - start
+    if ended_by is None and proc.returncode in SUPERVISOR_KILLED and wall >= config.timeout_s:
+        ended_by = "timeout"  # the supervisor's limit struck first
     summary = parse_log(_read(log_path))
     result = EngineResult(run_dir, proc.returncode, wall, summary)
     _classify(result, ended_by, config)

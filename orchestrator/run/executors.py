@@ -22,6 +22,7 @@ from multiprocessing.managers import SyncManager
 from typing import Any, Protocol
 
 from orchestrator.errors import ConfigError, MissingExtraError
+from orchestrator.run.supervise import set_parent_death_signal
 from orchestrator.workflow.configs import ExecutorConfig
 
 log = logging.getLogger(__name__)
@@ -93,7 +94,10 @@ def _local(config: ExecutorConfig) -> Iterator[Backend]:
 
 
 def _ignore_sigint() -> None:
+    """A pool worker process: Ctrl-C is the launcher's to handle, and the worker (with
+    the engine it runs, see ``run.supervise``) ends when the launcher dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    set_parent_death_signal()
 
 
 class DaskStop:
