@@ -107,7 +107,10 @@ class Ledger:
         self.path = Path(path)
         self.readonly = not create
         if not create and not self.path.exists():
-            raise LedgerError(f"no ledger at {self.path}; run `demcal sweep` to make one")
+            raise LedgerError(
+                f"no ledger at {self.path}; run `demcal sweep` to make one (or "
+                f"`demcal status --repair {self.path.parent}` if its run folders are there)"
+            )
         try:
             self._db = self._connect_readonly() if self.readonly else self._connect()
         except sqlite3.DatabaseError as exc:
