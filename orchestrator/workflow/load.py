@@ -5,13 +5,13 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
-import yaml
 from pydantic import ValidationError
 
 from orchestrator.errors import ConfigError
 from orchestrator.workflow.messages import config_error
 from orchestrator.workflow.overrides import apply_override
 from orchestrator.workflow.schema import Workflow
+from orchestrator.workflow.yamlfile import read_yaml_file
 
 
 def load_workflow(
@@ -28,17 +28,12 @@ def load_workflow(
     else:
         path = Path(source)
         where = str(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ConfigError(f"cannot read workflow {path}: {exc.strerror}") from None
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{path}: not valid YAML: {exc}") from None
+        data = read_yaml_file(path)
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: a workflow is a mapping, got {type(data).__name__}")
         _resolve_photos(data, path.parent)
+    if overrides and isinstance(data.get("output"), str):
+        data["output"] = {"dir": data["output"]}  # so that --set output.dir=... applies
     for item in overrides or []:
         apply_override(data, item)
     try:
