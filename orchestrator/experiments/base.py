@@ -30,9 +30,9 @@ GENERIC_MEASURES = {"max_overlap_ratio": "1"}
 
 
 class Geometry(BaseModel):
-    """Base of every experiment's geometry block (strict, frozen, SI units)."""
+    """Base of every experiment's geometry block (strict, frozen, SI units, finite)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Experiment:

@@ -6,12 +6,13 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-import yaml
 from pydantic import Field, field_validator, model_validator
 
 from orchestrator.errors import ConfigError
-from orchestrator.inputs.base import Strict
+from orchestrator.inputs.base import Label, Strict, Token
+from orchestrator.inputs.paths import output_refusal
 from orchestrator.workflow.messages import short
+from orchestrator.workflow.yamlfile import parse_yaml
 
 DESIGN_FIELDS = {
     "full_factorial": ("levels", "repeats"),
@@ -138,6 +139,14 @@ class OutputConfig(Strict):
     dir: str | None = None
     keep_dumps: Literal["final", "all"] = "final"
 
+    @field_validator("dir")
+    @classmethod
+    def _not_a_system_folder(cls, value: str | None) -> str | None:
+        reason = output_refusal(value) if value is not None else None
+        if reason is not None:
+            raise ValueError(reason)
+        return value
+
 
 class CalibrationConfig(Strict):
     """How ``demcal calibrate`` chooses parameter sets and judges them.
@@ -185,7 +194,8 @@ class StageConfig(Strict):
     targeted measure against its band. Values found in a stage are fixed for the next.
     """
 
-    name: str = Field(min_length=1)
+    #: A token: the stage's folder is ``stages/<name>``.
+    name: Token
     method: Literal["density", "direct", "factorial", "gsmc", "validate"]
     experiments: list[str] = Field(min_length=1)
     parameters: list[str] = Field(default_factory=list)
@@ -215,8 +225,10 @@ class FidelityRung(Strict):
     smallest time step, the tightest settle threshold and the slowest speeds.
     """
 
-    name: str = Field(min_length=1)
-    knob: str = Field("ladder", min_length=1)
+    #: A rung's name labels tables and charts; a knob names chart files
+    #: (``measures_vs_<knob>.png``), so it is a token.
+    name: Label
+    knob: Token = "ladder"
     overrides: dict[str, Any] = Field(min_length=1)
     reference: bool = False
 
@@ -231,7 +243,7 @@ class FidelityRung(Strict):
             key, sep, raw = str(item).partition("=")
             if not sep or not key:
                 raise ValueError(f"an override is path=value, got {item!r}")
-            pairs[key] = yaml.safe_load(raw)
+            pairs[key] = parse_yaml(raw, f"override {key}")
         return pairs
 
 

@@ -13,7 +13,7 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from orchestrator.errors import ConfigError
-from orchestrator.inputs.base import Strict
+from orchestrator.inputs.base import Strict, Token, refuse_non_finite
 from orchestrator.inputs.contact import Contact
 from orchestrator.inputs.engine import EngineConfig
 from orchestrator.inputs.fidelity import Fidelity
@@ -70,7 +70,8 @@ class Target(Strict):
 
 class ExperimentConfig(Strict):
     kind: str
-    name: str | None = None
+    #: A token: it names the run's folder under ``render --out`` and a deck comment.
+    name: Token | None = None
     geometry: dict[str, Any] = Field(default_factory=dict)
     fidelity: dict[str, Any] = Field(default_factory=dict)
     targets: dict[str, Target] = Field(default_factory=dict)
@@ -99,7 +100,8 @@ class ExperimentConfig(Strict):
 
 class Workflow(Strict):
     schema_version: Literal[1]
-    name: str = Field(min_length=1)
+    #: A token: the default output folder is ``runs/<name>``.
+    name: Token
     engine: EngineConfig = Field(default_factory=EngineConfig)
     material: Material
     contact: Contact = Field(default_factory=Contact)
@@ -118,6 +120,13 @@ class Workflow(Strict):
     @classmethod
     def _output_path(cls, value: Any) -> Any:
         return {"dir": value} if isinstance(value, str) else value
+
+    @model_validator(mode="before")
+    @classmethod
+    def _finite(cls, data: Any) -> Any:
+        """No ``.inf`` or ``.nan`` anywhere, free-form blocks (geometry, overrides) too."""
+        refuse_non_finite(data)
+        return data
 
     @model_validator(mode="before")
     @classmethod
