@@ -12,6 +12,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import jinja2
+from jinja2 import nodes
+from jinja2.compiler import CodeGenerator
 
 from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import Scene, modelled_spec, steps
@@ -42,15 +44,69 @@ def templates_dir() -> Path:
     return Path(override) if override else Path(__file__).resolve().parents[2] / "templates"
 
 
+#: Characters that end a line for the engine or for any reader of the deck (str.splitlines).
+LINE_BREAKS = frozenset("\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029\x00")
+#: Characters that mean something to the engine inside a line: ``#`` starts a comment
+#: (the rest of the command is dropped), ``&`` at the end continues the line onto the
+#: next, ``$`` substitutes a variable, quotes delimit the commands an ``if`` runs.
+ENGINE_SYNTAX = frozenset("#&$\"'")
+
+
+def one_line(value: Any) -> Any:
+    """The environment's ``finalize``: a value rendered into a deck is a number or a word.
+
+    Every ``{{ value }}`` passes here, so no string (a workflow's name, a field a new
+    experiment forgets to validate) can start a deck line of its own (a name holding a
+    newline and ``shell touch FILE`` made the engine run the command), continue a
+    comment onto a command, or quote a command of its own into an ``if``.
+    """
+    if not isinstance(value, str):
+        return value
+    shown = repr(value) if len(value) <= 80 else repr(value[:77]) + "..."
+    if not LINE_BREAKS.isdisjoint(value):
+        raise ConfigError(
+            f"deck value {shown} holds a line break; a value rendered into a deck must stay "
+            "on its line (it would start an engine command of its own)"
+        )
+    syntax = sorted(ENGINE_SYNTAX.intersection(value))
+    if syntax:
+        raise ConfigError(
+            f"deck value {shown} holds {' '.join(syntax)}; a value rendered into a deck is a "
+            "number or a word, without the engine's comment (#), continuation (&), "
+            "substitution ($) or quoting characters"
+        )
+    return value
+
+
+class _DeckCodeGenerator(CodeGenerator):
+    """Finalizes every rendered value except a macro's output: a macro writes whole lines
+    of template text, and each value it renders inside was finalized there."""
+
+    def _output_child_pre(self, node, frame, finalize):
+        if isinstance(node, nodes.Call):
+            finalize = finalize._replace(src=None)
+        super()._output_child_pre(node, frame, finalize)
+
+    def _output_child_post(self, node, frame, finalize):
+        if isinstance(node, nodes.Call):
+            finalize = finalize._replace(src=None)
+        super()._output_child_post(node, frame, finalize)
+
+
+class DeckEnvironment(jinja2.Environment):
+    code_generator_class = _DeckCodeGenerator
+
+
 @cache
 def environment(directory: str | None = None) -> jinja2.Environment:
-    return jinja2.Environment(
+    return DeckEnvironment(
         loader=jinja2.FileSystemLoader(directory or str(templates_dir())),
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
         trim_blocks=True,
         lstrip_blocks=True,
         autoescape=False,
+        finalize=one_line,
     )
 
 
@@ -168,6 +224,56 @@ def shape_warnings(spec: RunSpec, text: str) -> list[str]:
     return found
 
 
+#: An estimated engine time above this always gets a warning (a day on one core).
+COST_WARNING_S = 86_400.0
+#: The fixed cost of starting the engine and reading a deck (DESIGN.md).
+ENGINE_START_S = 0.5
+
+
+def step_bound(text: str) -> int:
+    """The most time steps a deck can run: every ``run N``, times the count of each
+    ``variable X loop M`` ... ``next X`` loop around it (a settle phase that never settles
+    runs to its cap, fidelity.settle_max_time_s)."""
+    total, loops = 0, {}
+    for line in text.splitlines():
+        words = line.split()
+        if len(words) >= 4 and words[0] == "variable" and words[2] == "loop":
+            loops[words[1]] = int(words[3]) if words[3].isdigit() else 1
+        elif len(words) == 2 and words[0] == "next":
+            loops.pop(words[1], None)
+        elif len(words) >= 2 and words[0] == "run" and words[1].isdigit():
+            total += int(words[1]) * math.prod(loops.values())
+    return total
+
+
+def cost_warning(spec: RunSpec, scene: Scene, text: str, dt: float) -> str | None:
+    """A warning when a run may cost more than its engine.timeout_s or a day of engine
+    time: the particle-steps and wall time (``0.5 s + spheres * steps / 3.5e6``), an upper
+    bound since every settle phase is counted at its cap."""
+    particles = scene.variables.get("particles")
+    if not isinstance(particles, int) or isinstance(particles, bool):
+        return None
+    clump = spec.material.clump
+    spheres = particles * (1 if clump is None else clump.spheres)
+    steps_ = step_bound(text)
+    sphere_steps = spheres * steps_
+    wall = ENGINE_START_S + sphere_steps / SPHERE_STEPS_PER_S
+    timeout = spec.engine.timeout_s
+    if wall <= min(timeout, COST_WARNING_S):
+        return None
+    hours = wall / 3600
+    said = (
+        f"{wall:.3g} s ({hours:.3g} h)" if hours < 48 else f"{wall:.3g} s ({hours / 24:.3g} days)"
+    )
+    return (
+        f"cost: up to {spheres:,} spheres x {steps_:,} steps = {sphere_steps:.3g} "
+        f"particle-steps, about {said} of engine time on one core at "
+        f"{SPHERE_STEPS_PER_S:.2g} particle-steps/s (an upper bound: every settle phase "
+        f"counted at fidelity.settle_max_time_s)"
+        + (f"; engine.timeout_s={timeout:g} may stop it first" if wall > timeout else "")
+    )
+
+
 #: An insertion command: the text up to its distribution template, and the rest.
 _INSERTION = re.compile(r"^(fix \S+ \S+ insert/\S+ .*?distributiontemplate \S+)(.*)$", re.MULTILINE)
 #: Insertion attempts per clump (LIGGGHTS' default is 50).
@@ -234,6 +340,9 @@ def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
         scene.warnings.extend(shape_warnings(spec, text))
     if requested.fidelity.particle_scale is not None:
         scene.warnings.append(scale_note(requested, spec, scene, dt))
+    cost = cost_warning(spec, scene, text, dt)
+    if cost is not None:
+        scene.warnings.append(cost)
     return text, scene, dt
 
 
