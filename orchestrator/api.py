@@ -7,6 +7,7 @@ notebooks and scripts call them directly. Every engine run goes through the swee
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -23,6 +24,7 @@ from orchestrator.calibrate.loop import calibrate as calibrate_once
 from orchestrator.calibrate.objective import compare
 from orchestrator.fidelity.report import LadderReport, apply_recommendation
 from orchestrator.fidelity.run import run_ladder
+from orchestrator.inputs.paths import inside, output_directory
 from orchestrator.io.dump import read_dump
 from orchestrator.layout import FINAL_DUMP, SIDE_VIEW_NAME
 from orchestrator.measures.image_aor import image_angle_of_repose, load_image
@@ -41,6 +43,24 @@ from orchestrator.workflow.schema import Workflow
 
 OnProgress = Callable[[Progress], None]
 
+log = logging.getLogger(__name__)
+
+
+def output_folder(source, overrides: list[str] | None = None, out: Path | None = None) -> Path:
+    """The resolved folder a command writes to (``out``, else the workflow's
+    ``output.dir``), refused inside a system folder; checked before anything is written."""
+    workflow = load_workflow(source, overrides)
+    return _output_folder(workflow, out)
+
+
+def _output_folder(workflow: Workflow, out: Path | None) -> Path:
+    if out is not None:
+        resolved = output_directory(out, field="--out")
+    else:
+        resolved = output_directory(workflow.output_dir, field="output.dir")
+    log.info("output folder: %s", resolved)
+    return resolved
+
 
 def check_workflow(source, overrides: list[str] | None = None) -> tuple[Workflow, list[str]]:
     """Validate the workflow and render every deck in memory; return the warnings."""
@@ -53,12 +73,14 @@ def check_workflow(source, overrides: list[str] | None = None) -> tuple[Workflow
 
 
 def render_decks(source, overrides, experiments, out: Path) -> list[Path]:
-    """Write the deck (and rig files) of every selected experiment to ``out/<label>/``."""
+    """Write the deck (and rig files) of every selected experiment to ``out/<label>/``;
+    a label that would lead outside ``out`` is refused before anything is written."""
     workflow = load_workflow(source, overrides)
-    return [
-        render(spec, Path(out) / spec.label).deck
-        for spec in build_specs(workflow, experiments=experiments or None)
-    ]
+    _output_folder(workflow, Path(out))
+    specs = build_specs(workflow, experiments=experiments or None)
+    for spec in specs:
+        inside(Path(out) / spec.label, Path(out), field=f"experiments ({spec.label})")
+    return [render(spec, Path(out) / spec.label).deck for spec in specs]
 
 
 def run_once(
@@ -75,6 +97,7 @@ def run_once(
     measures with the experiment's targets.
     """
     workflow = load_workflow(source, overrides)
+    _output_folder(workflow, out)
     out_dir = Path(out) if out is not None else workflow.output_dir
     report = run_sweep(
         workflow,
@@ -121,6 +144,7 @@ def view_run(run_dir: Path, out: Path | None = None) -> Path:
 
 def sweep(source, overrides: list[str] | None = None, **options) -> SweepReport:
     """Run (or resume) the workflow's design; options as ``sweep.launcher.run_sweep``."""
+    output_folder(source, overrides, options.get("out"))
     return run_sweep(source, overrides, **options)
 
 
@@ -148,6 +172,7 @@ def calibrate(
     """The staged procedure when the workflow has ``stages``, else one calibration, with
     its figures; options as ``calibrate.loop.calibrate`` (out, executor, workers, ...)."""
     workflow = load_workflow(source, overrides)
+    _output_folder(workflow, options.get("out"))
     if workflow.stages:
         return run_stages(workflow, keep_going=keep_going, **options)
     return calibrate_once(workflow, figures=calibration_figures, **options)
@@ -172,6 +197,7 @@ def density(
     max_runs: int = 4,
 ) -> DensitySolution:
     """The particle density that gives the workflow's target bulk density."""
+    output_folder(source, overrides, out)
     return calibrate_density(source, overrides, experiment, out, max_runs=max_runs)
 
 
@@ -190,6 +216,7 @@ def fidelity(
 ) -> LadderReport:
     """Run the fidelity ladder of one experiment; with ``apply_to``, also write a copy of
     the workflow with the recommended fidelity there (unless the ladder was stopped)."""
+    output_folder(source, overrides, out)
     ladder = run_ladder(
         source,
         experiment,

@@ -71,9 +71,13 @@ def render(workflow: Path, overrides, experiments, out: Path) -> int:
 
 
 def run(workflow: Path, overrides, experiments, out: Path | None, fmt: str) -> int:
-    """Run each experiment of WORKFLOW once at the given values and print its measures."""
+    """Run each experiment of WORKFLOW once at the given values and print its measures.
+
+    Exits 1 when a run failed (with an ``error:`` line on stderr for each).
+    """
     from orchestrator import api
 
+    _err(formatting.output_folder(api.output_folder(workflow, list(overrides), out)))
     with progress.sweep_bar() as update:
         results = api.run_once(
             workflow,
@@ -84,6 +88,7 @@ def run(workflow: Path, overrides, experiments, out: Path | None, fmt: str) -> i
             handle_signals=True,
         )
     _out(formatting.runs(results, fmt))
+    _err(formatting.run_failures(results))
     return 0 if all(r.status == "complete" for r in results) else 1
 
 
@@ -99,6 +104,7 @@ def density(workflow: Path, overrides, experiment, out, max_runs: int, fmt: str)
     """Find the particle density that gives WORKFLOW's target bulk density."""
     from orchestrator import api
 
+    _err(formatting.output_folder(api.output_folder(workflow, list(overrides), out)))
     solution = api.density(workflow, list(overrides), experiment, out, max_runs=max_runs)
     _out(formatting.density(solution, fmt))
     return 0 if solution.converged else 1
@@ -130,6 +136,7 @@ def sweep(workflow, overrides, workers, executor_kind, scheduler, out, retry_fai
     """
     from orchestrator import api
 
+    _err(formatting.output_folder(api.output_folder(workflow, list(overrides), out)))
     with progress.sweep_bar() as update:
         report = api.sweep(
             workflow,
@@ -173,6 +180,7 @@ def calibrate(workflow, overrides, workers, executor_kind, scheduler, out, keep_
     from orchestrator.calibrate.loop import Calibration
     from orchestrator.stages import StagedCalibration
 
+    _err(formatting.output_folder(api.output_folder(workflow, list(overrides), out)))
     with progress.rounds_bar() as update:
         outcome = api.calibrate(
             workflow,
@@ -254,6 +262,7 @@ def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt
     """
     from orchestrator import api
 
+    _err(formatting.output_folder(api.output_folder(workflow, list(overrides), out)))
     with progress.rounds_bar() as update:
         ladder = api.fidelity(
             workflow,

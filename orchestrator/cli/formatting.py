@@ -60,6 +60,21 @@ def wrote(path: Path) -> str:
     return f"wrote {path}\n"
 
 
+def output_folder(path: Path) -> str:
+    """Where a command that runs the engine writes, said before it writes anything."""
+    return f"output: {path}\n"
+
+
+def run_failures(results: list[RunResult]) -> str:
+    """One ``error:`` line per failed run, for stderr (the table on stdout says FAILED)."""
+    return "".join(
+        f"error: {r.label} failed ({r.failure_kind or 'unknown'}): "
+        f"{' '.join(str(r.failure_reason or 'no reason recorded').split())}\n"
+        for r in results
+        if r.status != "complete"
+    )
+
+
 # --- single runs ------------------------------------------------------------------------
 
 

@@ -60,11 +60,17 @@ def command(deck: Path, config: EngineConfig) -> list[str]:
     """The argv of one run; ``-screen`` stays on (captured to a file): the engine's mesh
     reader writes to the screen unconditionally and crashes with ``-screen none``."""
     executable = shutil.which(config.executable)
-    if executable is None:
-        raise SimulationError(
-            "missing_engine",
-            f"the LIGGGHTS executable {config.executable!r} is not on PATH; {INSTALL_HINT}",
-        )
+    if executable is None:  # say why: a file that is there but not executable is no "not on PATH"
+        name, given = config.executable, Path(config.executable)
+        found = given if "/" in name else shutil.which(name, mode=os.F_OK)
+        if found is not None and Path(found).is_file():
+            at = "" if "/" in name else f"(found at {found}) "
+            why = f"{at}is not executable (chmod +x it, or name the engine's binary)"
+        elif "/" in name:
+            why = "does not exist" if not given.exists() else "is not a file"
+        else:
+            why = f"is not on PATH; {INSTALL_HINT}"
+        raise SimulationError("missing_engine", f"the LIGGGHTS executable {name!r} {why}")
     argv = [executable, "-in", deck.name, "-log", LOG_NAME, "-echo", "none"]
     if config.mpi_ranks > 1:
         mpirun = shutil.which(config.mpirun)
