@@ -55,6 +55,11 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
+def printable(key: str) -> str:
+    """A key as an error shows it: as it is, or quoted when it would break the line."""
+    return key if key and key.isprintable() and key.strip() == key else repr(key)
+
+
 def non_finite_path(data: Any, path: str = "") -> tuple[str, float] | None:
     """The dotted path and value of the first non-finite float inside ``data``, if any.
 
@@ -64,7 +69,10 @@ def non_finite_path(data: Any, path: str = "") -> tuple[str, float] | None:
     if isinstance(data, float):
         return None if math.isfinite(data) else (path, data)
     if isinstance(data, dict):
-        items = ((f"{path}.{k}" if path else str(k), v) for k, v in data.items())
+        items = (
+            (f"{path}.{printable(str(k))}" if path else printable(str(k)), v)
+            for k, v in data.items()
+        )
     elif isinstance(data, list | tuple):
         items = ((f"{path}[{k}]", v) for k, v in enumerate(data))
     else:

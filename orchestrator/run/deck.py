@@ -311,7 +311,14 @@ def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
     spec = modelled_spec(spec)
     experiment = get_experiment(spec.experiment)
     dt = timestep(spec.material, spec.fidelity)
-    scene = experiment.scene(spec, dt)
+    try:
+        scene = experiment.scene(spec, dt)
+    except (OverflowError, ZeroDivisionError) as exc:  # huge or tiny values of a workflow
+        raise ConfigError(
+            f"experiments ({spec.label}).geometry: its values give a rig out of numeric "
+            f"range ({exc}); give lengths, speeds and counts of a bench test",
+            field="geometry",
+        ) from None
     f = spec.fidelity
     seeds = engine_seeds(spec.seed, 2 + len(spec.material.size_classes))
     variables = {

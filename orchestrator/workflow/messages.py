@@ -11,6 +11,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from orchestrator.errors import ConfigError
+from orchestrator.inputs.base import printable
 
 
 def validate_nested(model: type[BaseModel], data: dict, prefix: str) -> BaseModel:
@@ -67,7 +68,7 @@ def _dotted(prefix: str, loc: tuple) -> str:
         if isinstance(item, int):
             parts[-1 if parts else 0 :] = [f"{parts[-1] if parts else ''}[{item}]"]
         else:
-            parts.append(str(item))
+            parts.append(printable(str(item)))
     return ".".join(parts)
 
 

@@ -138,15 +138,16 @@ class Workflow(Strict):
         if not isinstance(data, dict):
             return data
         material = data.get("material")
-        shape = (
-            material.shape
-            if isinstance(material, Material)
-            else (material or {}).get("shape", "sphere")
-        )
+        if isinstance(material, Material):
+            shape = material.shape
+        elif isinstance(material, dict):
+            shape = material.get("shape", "sphere")
+        else:
+            return data  # not a block: the field's own validation says so
         if shape == "sphere":
             return data
         contact = data.get("contact")
-        if isinstance(contact, Contact):
+        if isinstance(contact, Contact) or not isinstance(contact, dict | None):
             return data
         defaults = {"rolling_friction": 0.0, "wall_rolling_friction": 0.0}
         return {**data, "contact": {**defaults, **(contact or {})}}

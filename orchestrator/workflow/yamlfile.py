@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from orchestrator.errors import ConfigError
+from orchestrator.inputs.base import printable
 
 #: A workflow file is at most this large (the shipped ones are a few kB).
 MAX_BYTES = 1 << 20
@@ -70,9 +71,10 @@ def _check_tree(root: yaml.Node) -> None:
             seen: dict[Any, int] = {}
             for key_node, value_node in node.value:
                 name = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+                shown = printable(name) if isinstance(name, str) else name
                 if key_node.tag != _MERGE_TAG and isinstance(name, str):
                     line = key_node.start_mark.line + 1
-                    where = f"{path}.{name}" if path else name
+                    where = f"{path}.{shown}" if path else shown
                     if name in seen:
                         raise _Refused(
                             f"{where}: duplicate key on line {line} (first on line "
@@ -81,7 +83,7 @@ def _check_tree(root: yaml.Node) -> None:
                             where,
                         )
                     seen[name] = line
-                child = f"{path}.{name}" if path else str(name)
+                child = f"{path}.{shown}" if path else str(shown)
                 size += walk(key_node, child, depth + 1) + walk(value_node, child, depth + 1)
         elif isinstance(node, yaml.SequenceNode):
             for k, item in enumerate(node.value):
