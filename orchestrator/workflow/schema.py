@@ -13,7 +13,7 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from orchestrator.errors import ConfigError
-from orchestrator.inputs.base import Strict
+from orchestrator.inputs.base import Strict, Token, refuse_non_finite
 from orchestrator.inputs.contact import Contact
 from orchestrator.inputs.engine import EngineConfig
 from orchestrator.inputs.fidelity import Fidelity
@@ -70,7 +70,8 @@ class Target(Strict):
 
 class ExperimentConfig(Strict):
     kind: str
-    name: str | None = None
+    #: A token: it names the run's folder under ``render --out`` and a deck comment.
+    name: Token | None = None
     geometry: dict[str, Any] = Field(default_factory=dict)
     fidelity: dict[str, Any] = Field(default_factory=dict)
     targets: dict[str, Target] = Field(default_factory=dict)
@@ -99,7 +100,8 @@ class ExperimentConfig(Strict):
 
 class Workflow(Strict):
     schema_version: Literal[1]
-    name: str = Field(min_length=1)
+    #: A token: the default output folder is ``runs/<name>``.
+    name: Token
     engine: EngineConfig = Field(default_factory=EngineConfig)
     material: Material
     contact: Contact = Field(default_factory=Contact)
@@ -121,6 +123,13 @@ class Workflow(Strict):
 
     @model_validator(mode="before")
     @classmethod
+    def _finite(cls, data: Any) -> Any:
+        """No ``.inf`` or ``.nan`` anywhere, free-form blocks (geometry, overrides) too."""
+        refuse_non_finite(data)
+        return data
+
+    @model_validator(mode="before")
+    @classmethod
     def _clumps_roll_freely(cls, data: Any) -> Any:
         """Clumps default to no rolling friction (chapter §1.5.1.3), particles and walls.
 
@@ -129,15 +138,16 @@ class Workflow(Strict):
         if not isinstance(data, dict):
             return data
         material = data.get("material")
-        shape = (
-            material.shape
-            if isinstance(material, Material)
-            else (material or {}).get("shape", "sphere")
-        )
+        if isinstance(material, Material):
+            shape = material.shape
+        elif isinstance(material, dict):
+            shape = material.get("shape", "sphere")
+        else:
+            return data  # not a block: the field's own validation says so
         if shape == "sphere":
             return data
         contact = data.get("contact")
-        if isinstance(contact, Contact):
+        if isinstance(contact, Contact) or not isinstance(contact, dict | None):
             return data
         defaults = {"rolling_friction": 0.0, "wall_rolling_friction": 0.0}
         return {**data, "contact": {**defaults, **(contact or {})}}
