@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import jinja2
 from jinja2 import nodes
 from jinja2.compiler import CodeGenerator
+from markupsafe import Markup
 
 from orchestrator.errors import ConfigError
 from orchestrator.experiments import get_experiment
@@ -59,9 +60,11 @@ def one_line(value: Any) -> Any:
     Every ``{{ value }}`` passes here, so no string (a workflow's name, a field a new
     experiment forgets to validate) can start a deck line of its own (a name holding a
     newline and ``shell touch FILE`` made the engine run the command), continue a
-    comment onto a command, or quote a command of its own into an ``if``.
+    comment onto a command, or quote a command of its own into an ``if``. Template text a
+    macro takes as an argument (a condition, commands) is marked ``|safe`` by the
+    template and passes as it is.
     """
-    if not isinstance(value, str):
+    if not isinstance(value, str) or isinstance(value, Markup):
         return value
     shown = repr(value) if len(value) <= 80 else repr(value[:77]) + "..."
     if not LINE_BREAKS.isdisjoint(value):
