@@ -1,5 +1,6 @@
 """Full-factorial calibration (chapter §1.7.2, Roessler et al. 2019): run the whole grid,
-fit a surface per measure, overlay the target bands, choose inside the overlap."""
+fit a surface per measure, and judge it with the same analysis as GSMC (``analysis``:
+the in-band probability, the region where it is likely, the answer and verdict)."""
 
 from __future__ import annotations
 
@@ -45,5 +46,5 @@ class Factorial(Calibrator):
             runs=self.runs,
             failed=self.failures,
             stop_reason="grid complete" if self.done else "grid incomplete",
-            extra={"grid_points": len(self.grid)},
+            extra={"grid_points": len(self.grid), **self.result_extra()},
         )

@@ -1,34 +1,30 @@
 """GSMC: a Gaussian-process surrogate loop (chapter §1.9, Richter et al. 2019).
 
-A space-filling Sobol start, one GP per measure (``surrogate.Surface``), and in every
-round a batch of proposals that maximise an acquisition on the normalised cumulative
-error ``C = sum_i w_i ((y_i - t_i) / e_i)^2``, sampled from the per-measure posteriors:
-expected improvement over the best point so far (default) or a lower confidence bound.
-A batch is built by the kriging believer: each proposal is added to the surfaces at its
-predicted value before the next is chosen. Failed runs train a GP classifier of success
-whose probability multiplies the acquisition, so the loop learns to avoid them; a run
-that did not flow is a valid result of its own kind. The loop stops when the best
-observed point has every measure inside its band and the largest expected improvement
-is below ``improvement_tol``, or when the budget is spent.
+A space-filling Sobol start, one GP per measure (``surrogate.Surface``, every run one
+observation), and in every round a batch of proposals (``acquire.propose``: noisy
+expected improvement on the cumulative error, repeats of a set allowed, failures
+learned by a classifier, exploration by uncertainty when the improvement is flat).
+
+Each proposed set is run ``repeats`` times: it stays asked (``ask`` returns it again,
+unchanged) until that many runs of it have been told, so ``ask`` is idempotent until
+told. ``budget`` counts runs, repeats included.
+
+The loop stops when the answer's probability of having every measure inside its band
+(``analysis``) reaches ``confidence`` and the region has stopped moving (over the last
+round the answer moved less than ``settle`` of the unit box, and no extent by more), or
+when the budget is spent.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
-from collections.abc import Mapping
 
 import numpy as np
-from scipy.stats import norm, qmc
+from scipy.stats import qmc
 
+from orchestrator.calibrate import acquire
 from orchestrator.calibrate.base import Calibrator, Result
-from orchestrator.calibrate.surrogate import believed
 from orchestrator.errors import ConfigError
-
-CANDIDATES = 2048
-SAMPLES = 256
-#: Proposals closer than this (unit cube) to a run or to each other are not made.
-MIN_DISTANCE = 0.02
 
 
 def initial_size(dim: int) -> int:
@@ -37,6 +33,9 @@ def initial_size(dim: int) -> int:
 
 
 class GSMC(Calibrator):
+    """``improvement_tol`` is accepted for old workflows and no longer used: the stop is
+    in probability (``confidence``)."""
+
     method = "gsmc"
 
     def __init__(
@@ -50,6 +49,9 @@ class GSMC(Calibrator):
         acquisition: str = "ei",
         kappa: float = 2.0,
         improvement_tol: float = 0.05,
+        repeats: int = 1,
+        confidence: float = 0.9,
+        settle: float = 0.02,
         seed: int = 0,
         **options,
     ):
@@ -59,167 +61,146 @@ class GSMC(Calibrator):
                 f"calibration.acquisition: {acquisition!r} is not known; use 'ei' or 'lcb'",
                 field="calibration.acquisition",
             )
-        if batch < 1 or budget < 2:
+        if batch < 1 or budget < 2 or repeats < 1:
             raise ConfigError(
-                f"calibration: batch >= 1 and budget >= 2 must hold, got batch={batch}, "
-                f"budget={budget}",
+                f"calibration: batch >= 1, repeats >= 1 and budget >= 2 must hold, got "
+                f"batch={batch}, repeats={repeats}, budget={budget}",
                 field="calibration.budget",
+            )
+        if not 0.0 < confidence < 1.0:
+            raise ConfigError(
+                f"calibration.confidence: 0 < confidence < 1 must hold, got {confidence:g}",
+                field="calibration.confidence",
             )
         self.budget = budget
         self.batch = batch
-        self.initial = min(initial or initial_size(self.space.dim), budget)
+        self.repeats = repeats
+        self.initial = max(1, min(initial or initial_size(self.space.dim), budget // repeats))
         self.acquisition = acquisition
         self.kappa = kappa
         self.improvement_tol = improvement_tol
+        self.confidence = confidence
+        self.settle = settle
         self.history: list[dict] = []
-        self._pending: list[dict[str, float]] = []
+        self._pending: list[list] = []  # [unit point, params, runs still to tell]
         self._stop_reason: str | None = None
 
-    # --- ask ---------------------------------------------------------------------------
+    # --- tell / ask ----------------------------------------------------------------------
+    def tell(self, params, measures=None, *, failed=None) -> None:
+        super().tell(params, measures, failed=failed)
+        x = self.space.to_unit([self.observations[-1].params])[0]
+        for entry in self._pending:
+            if entry[2] > 0 and np.allclose(entry[0], x, rtol=0.0, atol=1e-9):
+                entry[2] -= 1
+                break
+        self._pending = [e for e in self._pending if e[2] > 0]
+
     def ask(self, n: int | None = None) -> list[dict[str, float]]:
-        """The next ``n`` (default ``batch``) distinct proposals; [] when the loop is done."""
+        """The next ``n`` (default ``batch``) distinct sets to run, each ``repeats`` times;
+        the same sets again while some of their runs are untold; [] when done."""
+        if self._pending:
+            return [dict(e[1]) for e in self._pending]
         if self.done:
             return []
-        told = self.runs
-        if told < self.initial:
+        if len(self.grouped()) < self.initial:
             start = qmc.Sobol(self.space.dim, scramble=True, seed=self.seed).random(self.initial)
-            proposals = self.space.from_unit(start[told:])[: n or self.initial - told]
-            return proposals
-        q = min(n or self.batch, self.budget - told)
-        proposals = self._propose(q)
-        improvement = self.history[-1]["expected_improvement"]
-        if self._best_in_band() and improvement < self.improvement_tol:
+            told = {tuple(np.round(k, 12)) for k in self.grouped()}
+            fresh = [
+                p
+                for p in self.space.from_unit(start)
+                if tuple(np.round([p[m] for m in self.space.names], 12)) not in told
+            ]
+            return self._hold(fresh[: n or len(fresh)])
+        q = min(n or self.batch, (self.budget - self.runs) // self.repeats)
+        if q < 1:
             self._stop_reason = (
-                "every measure is inside its band at the best point and the expected "
-                f"improvement {improvement:.3g} is below {self.improvement_tol:g}"
+                f"budget of {self.budget} runs spent ({self.budget - self.runs} left, "
+                f"fewer than the {self.repeats} repeats of a set)"
             )
             return []
-        if not proposals:
-            self._stop_reason = "no new point left to propose"
-        return proposals
-
-    def _propose(self, q: int) -> list[dict[str, float]]:
+        analysis = self.analyse()
+        row = self._round(analysis)
+        if self._settled(row):
+            self._stop_reason = (
+                f"the answer has every measure inside its band with probability "
+                f"{row['p_in_band']:.3f} >= {self.confidence:g}, and over the last round it "
+                f"moved {row['moved']:.3g} and the region's extents {row['extents_moved']:.3g} "
+                f"of the unit box (< {self.settle:g})"
+            )
+            self.history.append(row)
+            return []
         surfaces = self.surfaces()
         observed = self.space.to_unit([o.params for o in self.observations])
-        candidates = self._candidates(observed)
-        success = self._success_probability(candidates)
-        chosen: list[np.ndarray] = []
-        best_value = self._best_cumulative(surfaces)
-        improvement = 0.0
-        for _ in range(q):
-            if len(chosen):
-                far = np.min(
-                    np.linalg.norm(candidates[:, None] - np.array(chosen)[None], axis=2), axis=1
-                )
-                keep = far > MIN_DISTANCE
-                candidates, success = candidates[keep], success[keep]
-            if not len(candidates):
-                break
-            score, ei = self._score(surfaces, candidates, best_value)
-            k = int(np.argmax(score * success))
-            if not chosen:
-                improvement = float(ei[k])
-            x = candidates[k]
-            chosen.append(x)
-            surfaces = {
-                name: believed(s, x[None], s.predict(x[None])[0]) for name, s in surfaces.items()
-            }
-        self.history.append(
-            {
-                "runs": self.runs,
-                "best_cumulative_error": best_value,
-                "expected_improvement": improvement,
-                "p_in_band": self._p_in_band_best(),
-            }
+        ok = np.array([o.ok for o in self.observations])
+        proposal = acquire.propose(
+            surfaces,
+            self.targets,
+            self.weights,
+            observed=observed,
+            ok=ok,
+            complete=observed[ok],
+            centre=self.space.to_unit([analysis.best])[0],
+            q=q,
+            rng=np.random.default_rng([self.seed, self.runs]),
+            acquisition=self.acquisition,
+            kappa=self.kappa,
         )
-        return self.space.from_unit(np.array(chosen)) if chosen else []
-
-    def _candidates(self, observed: np.ndarray) -> np.ndarray:
-        rng = np.random.default_rng(self.seed + self.runs)
-        cloud = qmc.Sobol(self.space.dim, scramble=True, seed=rng).random(CANDIDATES)
-        best = self.space.to_unit([self._best_observation().params])[0]
-        local = np.clip(best + rng.normal(0.0, 0.05, (CANDIDATES // 4, self.space.dim)), 0, 1)
-        candidates = np.vstack([cloud, local])
-        distance = np.min(np.linalg.norm(candidates[:, None] - observed[None], axis=2), axis=1)
-        return candidates[distance > MIN_DISTANCE]
-
-    def _posterior_samples(self, surfaces, points) -> np.ndarray:
-        """Samples of the cumulative error at ``points``: shape (SAMPLES, len(points))."""
-        rng = np.random.default_rng(self.seed)
-        total = np.zeros((SAMPLES, len(points)))
-        for name, target in self.targets.items():
-            mean, std = surfaces[name].predict(points)
-            draws = mean + std * rng.standard_normal((SAMPLES, len(points)))
-            total += self.weights.get(name, 1.0) * ((draws - target.value) / target.error) ** 2
-        return total
-
-    def _score(self, surfaces, points, best_value):
-        samples = self._posterior_samples(surfaces, points)
-        ei = np.maximum(best_value - samples, 0.0).mean(axis=0)
-        if self.acquisition == "ei":
-            return ei, ei
-        lcb = samples.mean(axis=0) - self.kappa * samples.std(axis=0)
-        return -lcb, ei
-
-    def _success_probability(self, points: np.ndarray) -> np.ndarray:
-        labels = np.array([o.ok for o in self.observations])
-        if labels.all() or not labels.any():
-            return np.ones(len(points))
-        from sklearn.gaussian_process import GaussianProcessClassifier
-        from sklearn.gaussian_process.kernels import Matern
-
-        x = self.space.to_unit([o.params for o in self.observations])
-        classifier = GaussianProcessClassifier(Matern(0.2, (0.02, 10.0), nu=2.5), random_state=0)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            classifier.fit(x, labels)
-        return classifier.predict_proba(points)[:, list(classifier.classes_).index(True)]
-
-    # --- state -------------------------------------------------------------------------
-    def _best_observation(self):
-        complete = [o for o in self.observations if o.ok]
-        if not complete:
-            return self.observations[0]
-        return min(complete, key=lambda o: self._cumulative(o.measures))
-
-    def _cumulative(self, measures: Mapping[str, float]) -> float:
-        return sum(
-            self.weights.get(n, 1.0) * ((float(measures[n]) - t.value) / t.error) ** 2
-            for n, t in self.targets.items()
+        row.update(
+            expected_improvement=proposal.improvement,
+            mode=proposal.mode,
+            repeats_proposed=proposal.repeats,
         )
+        self.history.append(row)
+        if not len(proposal.points):
+            self._stop_reason = "no new point left to propose"
+            return []
+        return self._hold(self.space.from_unit(proposal.points))
 
-    def _best_cumulative(self, surfaces) -> float:
-        """Least surrogate-mean cumulative error over the completed points (noise-robust)."""
-        complete = [o for o in self.observations if o.ok]
-        x = self.space.to_unit([o.params for o in complete])
-        total = np.zeros(len(x))
-        for name, target in self.targets.items():
-            mean, _ = surfaces[name].predict(x)
-            total += self.weights.get(name, 1.0) * ((mean - target.value) / target.error) ** 2
-        return float(total.min())
+    def _hold(self, points: list[dict[str, float]]) -> list[dict[str, float]]:
+        units = self.space.to_unit(points) if points else []
+        self._pending = [[u, p, self.repeats] for u, p in zip(units, points, strict=True)]
+        return [dict(p) for p in points]
 
-    def _best_in_band(self) -> bool:
-        best = self._best_observation()
-        return best.ok and all(
-            abs(float(best.measures[n]) - t.value) <= t.error for n, t in self.targets.items()
-        )
+    # --- the stop ------------------------------------------------------------------------
+    def _round(self, analysis) -> dict:
+        region = analysis.region
+        return {
+            "runs": self.runs,
+            "answer": self.space.to_unit([analysis.best])[0].tolist(),
+            "p_in_band": analysis.probability,
+            "verdict": analysis.verdict,
+            "extents": {k: list(v) for k, v in region.extents.items()},
+            "best_cumulative_error": analysis.cumulative_error,
+            "expected_improvement": 0.0,
+            "moved": math.inf,
+            "extents_moved": math.inf,
+        }
 
-    def _p_in_band_best(self) -> float:
-        surfaces = self.surfaces()
-        x = self.space.to_unit([self._best_observation().params])
-        p = 1.0
-        for name, t in self.targets.items():
-            mean, std = surfaces[name].predict(x)
-            s = max(float(std[0]), 1e-12)
-            p *= float(
-                norm.cdf((t.value + t.error - mean[0]) / s)
-                - norm.cdf((t.value - t.error - mean[0]) / s)
+    def _settled(self, row: dict) -> bool:
+        if self.history:
+            previous = self.history[-1]
+            row["moved"] = float(
+                np.max(np.abs(np.array(row["answer"]) - np.array(previous["answer"])))
             )
-        return p
+            row["extents_moved"] = self._extents_moved(previous["extents"], row["extents"])
+        return (
+            row["p_in_band"] >= self.confidence
+            and row["moved"] < self.settle
+            and row["extents_moved"] < self.settle
+        )
+
+    def _extents_moved(self, before: dict, after: dict) -> float:
+        if not before or not after:
+            return math.inf
+        moved = 0.0
+        for k, name in enumerate(self.space.names):
+            change = np.abs(np.array(after[name]) - np.array(before[name])) / self.space.span[k]
+            moved = max(moved, float(change.max()))
+        return moved
 
     @property
     def done(self) -> bool:
-        return self.stop_reason is not None
+        return not self._pending and self.stop_reason is not None
 
     @property
     def stop_reason(self) -> str | None:
@@ -231,15 +212,28 @@ class GSMC(Calibrator):
 
     def result(self) -> Result:
         analysis = self.analyse()
-        best = self._best_observation()
+        complete = [o for o in self.observations if o.ok]
+        best = min(
+            complete,
+            key=lambda o: sum(
+                self.weights.get(n, 1.0) * ((float(o.measures[n]) - t.value) / t.error) ** 2
+                for n, t in self.targets.items()
+            ),
+        )
+        reason = self.stop_reason or "stopped by the caller"
+        if not self._stop_reason:
+            reason += f" (the answer is in every band with probability {analysis.probability:.3f})"
         return Result(
             method=self.method,
             analysis=analysis,
             runs=self.runs,
             failed=self.failures,
-            stop_reason=self.stop_reason or "stopped by the caller",
+            stop_reason=reason,
             extra={
                 "best_observed": {"parameters": best.params, "measures": best.measures},
                 "history": self.history,
+                "repeats": self.repeats,
+                "confidence": self.confidence,
+                **self.result_extra(),
             },
         )

@@ -119,6 +119,7 @@ def make_calibrator(workflow: Workflow, workers: int = 1) -> Calibrator:
         "weights": cfg.weights,
         "widen": cfg.widen,
         "unique_extent": cfg.unique_extent,
+        "level": cfg.region_level,
         "seed": cfg.seed,
     }
     if cfg.method == "factorial":
@@ -138,6 +139,8 @@ def make_calibrator(workflow: Workflow, workers: int = 1) -> Calibrator:
         initial=cfg.initial,
         acquisition=cfg.acquisition,
         improvement_tol=cfg.improvement_tol,
+        repeats=cfg.repeats,
+        confidence=cfg.confidence,
         **common,
     )
 

@@ -1,8 +1,10 @@
 """Gaussian-process response surfaces of one measure over the unit cube.
 
 Matern 5/2 with one length scale per parameter plus a white-noise term, on standardised
-outputs, with optimiser restarts: repeated seeds at a point inform the noise level, so a
-noisy measure gives a smooth surface rather than one that threads every point.
+outputs, with optimiser restarts. Every run is one observation (repeated seeds at a
+point are not averaged first), so repeats inform the noise term; given the scatter the
+repeats measured, the noise term may not fall below its lower 95 % confidence bound
+(``noise_floor``), so a few lucky points cannot make a noisy measure look exact.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from scipy.stats import chi2
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
@@ -21,10 +24,28 @@ MIN_LENGTH_SCALE = 0.1
 MIN_NOISE = 1e-4
 
 
-class Surface:
-    """A fitted surface: ``predict(unit_points) -> (mean, std)`` in the measure's units."""
+def noise_floor(scatter: float, dof: int) -> float:
+    """The lower 95 % confidence bound of a standard deviation measured as ``scatter``
+    with ``dof`` degrees of freedom (pooled repeats): the least noise a fit may claim."""
+    if dof < 1 or scatter <= 0:
+        return 0.0
+    return float(scatter * np.sqrt(chi2.ppf(0.05, dof) / dof))
 
-    def __init__(self, x_unit: np.ndarray, y: np.ndarray, *, seed: int = 0, restarts: int = 2):
+
+class Surface:
+    """A fitted surface: ``predict(unit_points) -> (mean, std)`` in the measure's units,
+    ``std`` that of a new run; ``predict_mean`` gives the std of the noise-free mean.
+    ``min_noise_std``: the least run-to-run scatter to fit (measure units)."""
+
+    def __init__(
+        self,
+        x_unit: np.ndarray,
+        y: np.ndarray,
+        *,
+        seed: int = 0,
+        restarts: int = 2,
+        min_noise_std: float = 0.0,
+    ):
         x_unit = np.atleast_2d(np.asarray(x_unit, dtype=float))
         y = np.asarray(y, dtype=float)
         if len(y) < 2:
@@ -32,9 +53,11 @@ class Surface:
         self.mean_ = float(y.mean())
         self.scale_ = float(y.std()) or 1.0
         dim = x_unit.shape[1]
+        low = max(MIN_NOISE, (min_noise_std / self.scale_) ** 2)
+        high = max(1.0, 4.0 * low)
         kernel = ConstantKernel(1.0, (1e-2, 1e2)) * Matern(
             length_scale=np.full(dim, 0.3), length_scale_bounds=(MIN_LENGTH_SCALE, 1e2), nu=2.5
-        ) + WhiteKernel(1e-3, (MIN_NOISE, 1.0))
+        ) + WhiteKernel(max(1e-3, 1.5 * low), (low, high))
         self.model = GaussianProcessRegressor(
             kernel=kernel, normalize_y=False, n_restarts_optimizer=restarts, random_state=seed
         )
@@ -45,6 +68,11 @@ class Surface:
     def predict(self, x_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         mean, std = self.model.predict(np.atleast_2d(x_unit), return_std=True)
         return self.mean_ + self.scale_ * mean, self.scale_ * std
+
+    def predict_mean(self, x_unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The posterior of the noise-free mean: its mean and standard deviation."""
+        mean, std = self.predict(x_unit)
+        return mean, np.sqrt(np.maximum(np.square(std) - self.noise_std**2, 0.0))
 
     @property
     def noise_std(self) -> float:

@@ -1,9 +1,11 @@
 """Contour overlays of a calibration, in the manner of the chapter's Figure 1.5.
 
 One panel per measure (its surface, the target isoline and its shaded band, the grid
-points, failed ones crossed), an overlay of all bands with the feasible region and the
-chosen point, and the cumulative error. With more than two free parameters every pair
-gets its own figure, sliced through the chosen point.
+points, failed ones crossed), an overlay of all bands with the region (where every
+measure is in its band with probability >= the region level) and the chosen point, and
+the cumulative error. A measure's band is shaded where it holds with that probability.
+With more than two free parameters every pair gets its own figure, sliced through the
+chosen point.
 """
 
 from __future__ import annotations
@@ -78,16 +80,8 @@ def _figure(cal: Calibrator, result: Result, surfaces, best_unit, i, j, units):
 
     space = cal.space
     points, grid = _slice(space, best_unit, i, j)
-    bands = evaluate_bands(
-        points,
-        {n: s.predict for n, s in surfaces.items()},
-        cal.targets,
-        weights=cal.weights,
-        spread=cal.spread(),
-        widen=cal.widen,
-        blocked=cal.blocked(),
-        noise={n: s.noise_std for n, s in surfaces.items()},
-    )
+    region = result.analysis.region
+    bands = evaluate_bands(points, region.inband, region.level)
     measures = list(cal.targets)
     panels = len(measures) + (2 if j is not None else 1)
     cols = 2 if panels == 4 else min(panels, 3)
@@ -146,7 +140,7 @@ def _figure(cal: Calibrator, result: Result, surfaces, best_unit, i, j, units):
     feasible = bands.feasible.reshape(shape)
     if feasible.any():
         ax.contourf(x, y, feasible.astype(float), levels=[0.5, 1.5], colors="black", alpha=0.6)
-        ax.plot([], [], color="black", lw=8, alpha=0.6, label="all bands")
+        ax.plot([], [], color="black", lw=8, alpha=0.6, label=f"P(all bands) >= {bands.level:g}")
     if bands.blocked.any():
         ax.contourf(
             x,
@@ -157,7 +151,7 @@ def _figure(cal: Calibrator, result: Result, surfaces, best_unit, i, j, units):
             hatches=["xx"],
         )
         ax.plot([], [], color="grey", lw=0, marker="s", label="did not flow")
-    ax.set_title(f"overlay: {result.verdict}")
+    ax.set_title(f"overlay: {result.verdict}, P(answer in bands) = {result.probability:.2f}")
     _decorate(ax, space, i, j, observed, best)
     ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
 

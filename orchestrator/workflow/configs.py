@@ -149,6 +149,9 @@ class CalibrationConfig(Strict):
     ``repeats`` engine seeds per parameter set, band widening by ``widen`` times the
     repeat spread, ``weights`` of the cumulative error, and ``unique_extent``, the
     largest share of a parameter's range the feasible region may span to be "unique".
+    The region is where every measure's noise-free mean is inside its band with
+    probability >= ``region_level``; GSMC stops once its answer's probability reaches
+    ``confidence`` and the region has stopped moving (or on budget).
     """
 
     method: Literal["factorial", "gsmc"]
@@ -163,6 +166,8 @@ class CalibrationConfig(Strict):
     acquisition: Literal["ei", "lcb"] = "ei"
     improvement_tol: float = Field(0.05, ge=0)
     seed: int = Field(0, ge=0)
+    confidence: float = Field(0.9, gt=0, lt=1)
+    region_level: float = Field(0.5, gt=0, lt=1)
 
     @model_validator(mode="after")
     def _levels(self) -> CalibrationConfig:

@@ -46,7 +46,7 @@ def test_is_reproducible_for_a_fixed_seed():
 
 
 def test_never_proposes_outside_the_bounds_or_twice():
-    cal = GSMC(SPACE, three_targets(), budget=16, batch=3, seed=1, improvement_tol=0.0)
+    cal = GSMC(SPACE, three_targets(), budget=16, batch=3, seed=1, settle=0.0)
     drive(cal)
     points = np.array([[o.params[n] for n in cal.space.names] for o in cal.observations])
     assert len(points) == 16
