@@ -42,7 +42,7 @@ def workflow(runs: int, output: Path) -> dict:
 def plain_loop(data: dict, scratch: Path) -> float:
     """(a): render every deck first (untimed), then time liggghts on each in turn."""
     from orchestrator.run.rundir import RunDir
-    from orchestrator.sweep.launcher import plan
+    from orchestrator.sweep.plan import plan
     from orchestrator.workflow.load import load_workflow
 
     runs = [RunDir.create(scratch, spec) for spec in plan(load_workflow(data))]

@@ -29,8 +29,9 @@ from orchestrator.experiments import get_experiment
 from orchestrator.layout import CALIBRATION_DIR, CALIBRATION_RESULT_NAME, WORKFLOW_COPY
 from orchestrator.run.runspec import build_specs
 from orchestrator.sweep.design import repeat_seeds
-from orchestrator.sweep.launcher import executor_config, run_sweep
+from orchestrator.sweep.launcher import run_sweep
 from orchestrator.sweep.ledger import Ledger
+from orchestrator.sweep.plan import executor_config
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.schema import Target, Workflow
 

@@ -27,7 +27,8 @@ from orchestrator.fidelity.ladder import (
 from orchestrator.fidelity.report import LadderReport, summarise, write_report
 from orchestrator.io.enginelog import read_particle_steps
 from orchestrator.layout import LOG_NAME
-from orchestrator.sweep.launcher import Progress, plan, run_sweep
+from orchestrator.sweep.launcher import Progress, run_sweep
+from orchestrator.sweep.plan import plan
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.schema import Workflow
 

@@ -20,8 +20,9 @@ from orchestrator.run.executors import open_backend
 from orchestrator.run.pipeline import RunResult, write_result
 from orchestrator.run.worker import Outcome
 from orchestrator.sweep import launcher as sweep_module
-from orchestrator.sweep.launcher import executor_config, run_sweep
+from orchestrator.sweep.launcher import run_sweep
 from orchestrator.sweep.ledger import Ledger, LedgerError
+from orchestrator.sweep.plan import executor_config
 from orchestrator.sweep.results import render_results, results_frame, sweep_status
 from orchestrator.workflow.configs import ExecutorConfig
 from orchestrator.workflow.load import load_workflow
