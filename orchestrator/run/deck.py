@@ -335,7 +335,6 @@ def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
         "max_timestep_fraction": f.max_timestep_fraction,
         "final_dump": FINAL_DUMP,
         "experiment": spec.experiment,
-        "run_label": spec.label,
         **scene.variables,
     }
     try:

@@ -207,7 +207,9 @@ class Ledger:
     # --- writes (the launching process only) ------------------------------------------
 
     def add(self, runs: Iterable[NewRun]) -> int:
-        """Record runs not seen before as ``pending``; known ones keep their state."""
+        """Record runs not seen before as ``pending``; known ones keep their state and take
+        the experiment's current name (a renamed experiment is the same run)."""
+        runs = list(runs)
         stamp = now()
         with self.transaction() as db:
             before = db.total_changes
@@ -227,7 +229,12 @@ class Ledger:
                     for r in runs
                 ],
             )
-            return db.total_changes - before
+            added = db.total_changes - before
+            db.executemany(
+                "UPDATE runs SET label = ? WHERE id = ? AND label != ?",
+                [(r.label, r.id, r.label) for r in runs],
+            )
+            return added
 
     def start(self, run_id: str) -> None:
         """The run was handed to a worker: ``running``, one more attempt.

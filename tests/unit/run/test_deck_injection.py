@@ -77,20 +77,13 @@ def test_the_known_commands_hold_no_shell_and_no_include(known_commands):
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_a_breaking_label_stops_the_render(kind):
+def test_a_label_never_reaches_the_deck(kind):
+    """The experiment's name is in no deck (nor in the run id), so no name, hostile or
+    renamed, changes what the engine runs."""
     spec = default_spec(kind)
-    for hostile in BREAKING:
-        with pytest.raises(ConfigError, match="deck value"):
-            render_text(dataclasses.replace(spec, label=hostile))
-
-
-@pytest.mark.parametrize("kind", KINDS)
-def test_a_plain_but_odd_label_changes_only_the_comment(kind):
-    spec = default_spec(kind)
-    benign = commands(render_text(spec)[0])
-    for hostile in PLAIN:
-        text = render_text(dataclasses.replace(spec, label=hostile))[0]
-        assert commands(text) == benign
+    plain = render_text(spec)[0]
+    for label in (*BREAKING, *PLAIN):
+        assert render_text(dataclasses.replace(spec, label=label))[0] == plain
 
 
 def hostile_everywhere(value, hostile):
