@@ -14,6 +14,8 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from orchestrator.layout import CALIBRATION_DIR
+
 if TYPE_CHECKING:
     from orchestrator.calibrate.density import DensitySolution
     from orchestrator.calibrate.loop import Calibration
@@ -183,9 +185,14 @@ def calibration(result: Calibration, fmt: str) -> str:
         t = targets[name]
         verdict = "inside" if abs(value - t.value) <= t.error else "outside"
         lines.append(f"  {name:<22} {value:.4g}   target {t.value:g} +- {t.error:g}: {verdict}")
+    if data.get("probability_in_band") is not None:
+        lines.append(
+            f"probability that the answer's noise-free measures are in every band: "
+            f"{data['probability_in_band']:.2f}"
+        )
     if data["advice"]:
         lines.append(f"advice: {data['advice']}")
-    lines.append(f"report: {result.out_dir / 'calibration'}")
+    lines.append(f"report: {result.out_dir / CALIBRATION_DIR}")
     return "\n".join(lines) + "\n"
 
 

@@ -153,6 +153,7 @@ def calibration(tmp_path) -> Calibration:
         feasible_fraction=0.1,
         extents={"rolling_friction": (0.22, 0.28)},
         advice="measure another angle",
+        probability=0.934,
     )
     result = Result("gsmc", analysis, runs=16, failed=2, stop_reason="budget spent")
     calibrator = Calibrator(
@@ -170,6 +171,7 @@ def test_a_calibration_shows_its_verdict_extents_and_each_prediction_against_its
         "predicted:",
         f"  {'aor_deg':<22} 31.2   target 31 +- 0.5: inside",
         f"  {'heap_height_m':<22} 0.07   target 0.05 +- 0.01: outside",
+        "probability that the answer's noise-free measures are in every band: 0.93",
         "advice: measure another angle",
         f"report: {tmp_path / 'calibration'}",
     ]
