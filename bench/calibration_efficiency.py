@@ -84,17 +84,10 @@ def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, 
     else:
         cal = GSMC(problem.space, targets, budget=budget, batch=batch, seed=seed)
     rng = np.random.default_rng([seed, 0])
-    points = []
-    while not cal.done:
-        asked = cal.ask()
-        if not asked:
-            break
-        for params, values in zip(asked, problem.evaluate_many(asked, rng), strict=True):
-            if values is None:
-                cal.tell(params, failed="unstable")
-            else:
-                cal.tell(params, values)
-            points.append({"params": params, "measures": values, "failed": failed(values)})
+    points = [
+        {"params": params, "measures": values, "failed": failed(values)}
+        for params, values in problems.drive(cal, problem, rng)
+    ]
     result = cal.result()
     return {
         "points": points,

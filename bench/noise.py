@@ -61,15 +61,7 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
         cal = Factorial(problem.space, targets, levels=LEVELS, seed=seed)
     rng = np.random.default_rng([seed, 11, int(scatter * 100)])
     start = time.perf_counter()
-    while not cal.done:
-        asked = cal.ask()
-        if not asked:
-            break
-        for params, values in zip(asked, problem.evaluate_many(asked, rng), strict=True):
-            if values is None:
-                cal.tell(params, failed="unstable")
-            else:
-                cal.tell(params, values)
+    problems.drive(cal, problem, rng)
     result = cal.result()
     answer = result.parameters
     return {

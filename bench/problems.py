@@ -195,6 +195,23 @@ PROBLEMS = {
 ANALYTIC = tuple(name for name, p in PROBLEMS.items() if not isinstance(p, EngineProblem))
 
 
+def drive(calibrator, problem: Problem, rng: np.random.Generator) -> list[tuple[dict, dict | None]]:
+    """Ask and tell ``calibrator`` on ``problem`` until it is done (a failed evaluation is
+    told as ``unstable``); the (parameters, measures or None) told, in order."""
+    told = []
+    while not calibrator.done:
+        asked = calibrator.ask()
+        if not asked:
+            break
+        for params, values in zip(asked, problem.evaluate_many(asked, rng), strict=True):
+            if values is None:
+                calibrator.tell(params, failed="unstable")
+            else:
+                calibrator.tell(params, values)
+            told.append((params, values))
+    return told
+
+
 def bounds(space: Mapping[str, tuple[float, float]] = SPACE) -> tuple[np.ndarray, np.ndarray]:
     return np.array([space[n][0] for n in NAMES]), np.array([space[n][1] for n in NAMES])
 
