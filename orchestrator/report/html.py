@@ -31,6 +31,7 @@ from orchestrator.layout import (
     ledger_path,
 )
 from orchestrator.sweep.ledger import Ledger
+from orchestrator.workflow.replicates import DEFAULT_CONFIDENCE, band
 
 TEMPLATE_NAME = "report.html.j2"
 
@@ -57,6 +58,7 @@ def write_report(out_dir: str | Path) -> list[Path]:
         "final": final,
         "statistics": statistics,
         "fidelity": [_embed(p) for p in sorted((out_dir / FIDELITY_DIR).glob("*.png"))],
+        "replicate_targets": replicate_targets(workflow),
     }
     html = _environment().get_template(TEMPLATE_NAME).render(**context)
     paths = [out_dir / REPORT_NAME, out_dir / SUMMARY_MD, out_dir / SUMMARY_JSON]
@@ -140,6 +142,38 @@ def _workflow_copy(out_dir: Path, sections) -> dict:
         if candidate.exists():
             return json.loads(candidate.read_text())
     return {}
+
+
+def replicate_targets(workflow: dict) -> list[dict[str, Any]]:
+    """The targets given as lab replicates, with the statistics of their band."""
+    rows = []
+    for experiment in workflow.get("experiments", []):
+        for measure, target in (experiment.get("targets") or {}).items():
+            if not isinstance(target, dict) or not target.get("replicates"):
+                continue
+            b = band(
+                target["replicates"],
+                target.get("confidence") or DEFAULT_CONFIDENCE,
+                target.get("error_floor"),
+            )
+            rows.append(
+                {
+                    "experiment": experiment.get("name") or experiment.get("kind", "?"),
+                    "measure": measure,
+                    "n": b.n,
+                    "mean": b.mean,
+                    "std": b.std,
+                    "t": b.t,
+                    "half_width": b.half_width,
+                    "confidence": b.confidence,
+                    "error_floor": b.error_floor,
+                    "floored": b.floored,
+                    "error": b.error,
+                    "replicates": list(target["replicates"]),
+                    "measured_from": target.get("measured_from") or "",
+                }
+            )
+    return rows
 
 
 def _final(out_dir: Path, sections) -> dict[str, Any]:

@@ -43,10 +43,18 @@ def load_workflow(
 
 
 def _resolve_photos(data: dict, base: Path) -> None:
-    """Photo targets are paths relative to the workflow file."""
+    """A target's files (``photo``, ``photos``, ``replicates_csv``) are paths relative to
+    the workflow file."""
     experiments = data.get("experiments")
     for experiment in experiments if isinstance(experiments, list) else []:
         targets = experiment.get("targets") if isinstance(experiment, dict) else None
         for target in (targets or {}).values() if isinstance(targets, dict) else []:
-            if isinstance(target, dict) and isinstance(target.get("photo"), str):
-                target["photo"] = str(base / target["photo"])
+            if not isinstance(target, dict):
+                continue
+            for key in ("photo", "replicates_csv"):
+                if isinstance(target.get(key), str):
+                    target[key] = str(base / target[key])
+            if isinstance(target.get("photos"), list):
+                target["photos"] = [
+                    str(base / p) if isinstance(p, str) else p for p in target["photos"]
+                ]

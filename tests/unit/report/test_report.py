@@ -70,3 +70,46 @@ def test_report_command_and_a_directory_without_a_calibration(staged_out, tmp_pa
     empty.mkdir()
     assert main(["report", str(empty)]) != 0
     assert "nothing to report" in capsys.readouterr().err
+
+
+def test_the_report_lists_each_replicate_target_with_its_band(tmp_path, monkeypatch):
+    """A target from replicates survives the staged run (stage sub-workflows re-validate
+    the dumped targets) and the report shows n, mean, s, half-width and confidence."""
+    import yaml
+
+    from orchestrator.workflow.replicates import band
+
+    data = yaml.safe_load(STAGED.read_text())
+    replicates = [26.4, 25.1, 27.0, 25.9, 26.6]
+    data["experiments"][3]["targets"] = {
+        "aor_deg": {"replicates": replicates, "confidence": 0.9, "error_floor": 0.2}
+    }
+    seen = {}
+
+    def runner(sub, stage, fixed, stage_dir, options):
+        for e in sub.experiments:
+            seen.update({(e.label, m): t for m, t in e.targets.items()})
+        stage_dir.mkdir(parents=True, exist_ok=True)
+        return StageResult(stage.name, stage.method, "unique", {}, fixed, {}, str(stage_dir))
+
+    monkeypatch.setattr(stages, "RUNNERS", dict.fromkeys(stages.RUNNERS, runner))
+    run_stages(data, out=tmp_path)
+    expected = band(replicates, 0.9, 0.2)
+    target = seen[("lifting_cylinder", "aor_deg")]
+    assert (target.value, target.error) == (pytest.approx(expected.mean), expected.half_width)
+    html = write_report(tmp_path)[0].read_text()
+    rows = re.findall(r'<tr class="replicates">(.*?)</tr>', html, re.S)
+    assert len(rows) == 1
+    cells = re.findall(r"<td>(.*?)</td>", rows[0], re.S)
+    assert cells[:9] == [
+        "lifting_cylinder",
+        "aor_deg",
+        "5",
+        f"{expected.mean:.4g}",
+        f"{expected.std:.4g}",
+        f"{expected.t:.4g}",
+        f"{expected.half_width:.4g}",
+        "90 %",
+        "0.2",
+    ]
+    assert "26.4, 25.1, 27, 25.9, 26.6" in cells[10]
