@@ -7,6 +7,9 @@ An output folder (``--out``, or ``output.dir`` of the workflow) holds::
     runs/<run id>/           one folder per run, named by the hash of its inputs
         inputs.json spec.json render.json deck.in *.stl   immutable inputs
         log.liggghts engine.stdout engine.stderr final.dump result.json   outputs
+        final.vtp                the final frame for ParaView (every complete run)
+        paraview/<dump>.pvd, paraview/<dump>/<step>.vtp   a deck's dump series
+                                 (output.keep_dumps: all)
     calibration/             calibration.json workflow.json calibration.png ...
     stages/<stage>/stage.json and stages.json   the staged procedure
     fidelity/                fidelity.csv fidelity.json and charts
@@ -31,6 +34,8 @@ STDERR_NAME = "engine.stderr"
 FINAL_DUMP = "final.dump"
 RUN_RESULT_NAME = "result.json"
 SIDE_VIEW_NAME = "final.png"
+FINAL_VTP = "final.vtp"
+PARAVIEW_DIR = "paraview"
 
 CALIBRATION_DIR = "calibration"
 CALIBRATION_RESULT_NAME = "calibration.json"
@@ -55,6 +60,12 @@ def runs_dir(out_dir: Path) -> Path:
 
 def run_dir(out_dir: Path, run_id: str) -> Path:
     return runs_dir(out_dir) / run_id
+
+
+def series_files(run_dir: Path, dump_stem: str, steps) -> tuple[Path, list[Path]]:
+    """The ``.pvd`` collection of one dump series and the ``.vtp`` file of each step."""
+    folder = Path(run_dir) / PARAVIEW_DIR
+    return folder / f"{dump_stem}.pvd", [folder / dump_stem / f"{s:012d}.vtp" for s in steps]
 
 
 def ledger_path(out_dir: Path) -> Path:

@@ -10,6 +10,8 @@ from orchestrator.errors import ReadError
 from orchestrator.io.frame import ParticleFrame
 
 REQUIRED_COLUMNS = ("id", "type", "x", "y", "z", "radius")
+#: Columns that may carry a sphere's multi-sphere body id (LIGGGHTS' id_multisphere).
+CLUMP_COLUMNS = ("id_multisphere", "f_id_multisphere", "clump_id")
 
 
 def read_dump(path: str | Path) -> ParticleFrame:
@@ -76,4 +78,8 @@ def _frame(data: np.ndarray, columns: list[str], timestep: int) -> ParticleFrame
         else None,
         masses=col["mass"].copy() if "mass" in has else None,
         timestep=timestep,
+        clump_ids=next(
+            (col[c].astype(np.int64) for c in CLUMP_COLUMNS if c in has),
+            None,
+        ),
     )

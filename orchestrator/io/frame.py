@@ -18,12 +18,14 @@ class ParticleFrame:
     velocities: np.ndarray | None = None  # (n, 3), m/s
     masses: np.ndarray | None = None  # (n,), kg
     timestep: int | None = None
+    #: the multi-sphere body each sphere belongs to, when the dump names it
+    clump_ids: np.ndarray | None = None  # (n,)
 
     def __post_init__(self):
         n = len(self.ids)
         if self.positions.shape != (n, 3):
             raise ValueError(f"positions must have shape ({n}, 3), got {self.positions.shape}")
-        for name in ("types", "radii", "masses"):
+        for name in ("types", "radii", "masses", "clump_ids"):
             value = getattr(self, name)
             if value is not None and value.shape != (n,):
                 raise ValueError(f"{name} must have shape ({n},), got {value.shape}")

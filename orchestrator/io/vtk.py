@@ -1,4 +1,5 @@
-"""Reader for the legacy VTK files of LIGGGHTS ``dump custom/vtk``."""
+"""VTK: a reader for the legacy files of LIGGGHTS ``dump custom/vtk``, and writers of
+the XML PolyData (``.vtp``) and collections (``.pvd``) that ParaView opens."""
 
 from __future__ import annotations
 
@@ -55,3 +56,72 @@ def read_vtk(path: str | Path) -> ParticleFrame:
         velocities=None if velocity is None else np.asarray(velocity, dtype=float),
         masses=np.asarray(arrays["mass"], dtype=float) if "mass" in arrays else None,
     )
+
+
+#: The point-data arrays ``write_vtp`` writes, as ParaView lists them.
+VTP_ARRAYS = ("radius", "velocity", "type", "id", "mass", "clump_id")
+
+
+def write_vtp(frame: ParticleFrame, path: str | Path) -> Path:
+    """``frame`` as VTK XML PolyData: a vertex per particle, with the point-data arrays
+    radius, velocity (3 components), type, id, and mass and clump_id when the frame has
+    them. Doubles and 64-bit integers, so that every value reads back as dumped."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+    from vtkmodules.vtkCommonCore import VTK_DOUBLE, VTK_LONG_LONG, vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
+
+    path = Path(path)
+    n = len(frame)
+    points = vtkPoints()
+    points.SetData(numpy_to_vtk(np.ascontiguousarray(frame.positions, dtype=float), deep=True))
+    cells = vtkCellArray()
+    offsets = numpy_to_vtkIdTypeArray(np.arange(n + 1, dtype=np.int64), deep=True)
+    connectivity = numpy_to_vtkIdTypeArray(np.arange(n, dtype=np.int64), deep=True)
+    cells.SetData(offsets, connectivity)
+    poly = vtkPolyData()
+    poly.SetPoints(points)
+    poly.SetVerts(cells)
+    arrays = {
+        "radius": (frame.radii, VTK_DOUBLE),
+        "velocity": (frame.velocities, VTK_DOUBLE),
+        "type": (frame.types, VTK_LONG_LONG),
+        "id": (frame.ids, VTK_LONG_LONG),
+        "mass": (frame.masses, VTK_DOUBLE),
+        "clump_id": (frame.clump_ids, VTK_LONG_LONG),
+    }
+    point_data = poly.GetPointData()
+    for name, (values, kind) in arrays.items():
+        if values is None:
+            continue
+        dtype = np.float64 if kind == VTK_DOUBLE else np.int64
+        array = numpy_to_vtk(np.ascontiguousarray(values, dtype=dtype), deep=True, array_type=kind)
+        array.SetName(name)
+        point_data.AddArray(array)
+    point_data.SetActiveScalars("radius")
+    if frame.velocities is not None:
+        point_data.SetActiveVectors("velocity")
+    writer = vtkXMLPolyDataWriter()
+    writer.SetFileName(str(path))
+    writer.SetInputData(poly)
+    writer.SetDataModeToBinary()
+    if not writer.Write():
+        raise OSError(f"vtk could not write {path}")
+    return path
+
+
+def write_pvd(entries, path: str | Path) -> Path:
+    """A ParaView collection: ``entries`` are (time in s, file) pairs, files written
+    relative to the collection's folder so that the run folder can move."""
+    path = Path(path)
+    lines = [
+        '<?xml version="1.0"?>',
+        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+        "  <Collection>",
+    ]
+    for time, file in entries:
+        relative = Path(file).relative_to(path.parent) if Path(file).is_absolute() else file
+        lines.append(f'    <DataSet timestep="{float(time)!r}" part="0" file="{relative}"/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    path.write_text("\n".join(lines))
+    return path

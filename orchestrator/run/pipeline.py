@@ -17,10 +17,11 @@ from typing import Any
 from orchestrator.errors import Error, SimulationError
 from orchestrator.experiments import get_experiment
 from orchestrator.inputs.parameters import parameter_values
-from orchestrator.layout import FINAL_DUMP, RUN_RESULT_NAME, SPEC_NAME
+from orchestrator.layout import FINAL_DUMP, FINAL_VTP, RUN_RESULT_NAME, SPEC_NAME
 from orchestrator.run.checks import final_frame_checks
 from orchestrator.run.deck import RenderedDeck, render
 from orchestrator.run.engine import Progress, run_engine
+from orchestrator.run.paraview import write_final_vtp
 from orchestrator.run.runspec import RunSpec
 
 log = logging.getLogger(__name__)
@@ -125,6 +126,11 @@ def execute(
     checks = final_frame_checks(run_dir, spec)
     result.measures |= checks.measures
     result.warnings += checks.warnings
+    try:
+        write_final_vtp(run_dir)
+    except (Error, OSError) as exc:  # the measures stand; ParaView output is a convenience
+        result.warnings.append(f"no {FINAL_VTP} for ParaView: {exc}")
+        log.warning("%s: no %s: %s", spec.label, FINAL_VTP, exc)
     result.status = "complete"
     write_result(run_dir, result)
     return result
@@ -133,7 +139,7 @@ def execute(
 def clear_outputs(run_dir: Path) -> None:
     """Remove what an earlier run here left (final frame, result), so that nothing this
     run does not write can be measured or reported as its own."""
-    for name in (FINAL_DUMP, RUN_RESULT_NAME):
+    for name in (FINAL_DUMP, FINAL_VTP, RUN_RESULT_NAME):
         (Path(run_dir) / name).unlink(missing_ok=True)
 
 

@@ -28,6 +28,7 @@ from orchestrator.errors import RunDirError
 from orchestrator.layout import (
     DECK_NAME,
     FINAL_DUMP,
+    FINAL_VTP,
     INPUTS_NAME,
     LOG_NAME,
     RENDER_NAME,
@@ -46,7 +47,7 @@ log = logging.getLogger(__name__)
 
 #: What rendering found besides the files: the time step and the scene's warnings.
 #: Frames of particle data; all but the final frame go unless ``keep_dumps: all``.
-DUMP_SUFFIXES = (".dump", ".vtk", ".vtu", ".vtp", ".liggghts")
+DUMP_SUFFIXES = (".dump", ".vtk", ".vtu", ".vtp", ".pvd", ".liggghts")
 
 
 def spec_text(spec: RunSpec) -> str:
@@ -171,7 +172,14 @@ class RunDir:
         """Delete every dump frame but the final one (``keep_dumps: final``); bytes freed."""
         if keep_dumps == "all":
             return 0
-        keep = self.inputs() | {FINAL_DUMP, LOG_NAME, STDOUT_NAME, STDERR_NAME, RUN_RESULT_NAME}
+        keep = self.inputs() | {
+            FINAL_DUMP,
+            FINAL_VTP,
+            LOG_NAME,
+            STDOUT_NAME,
+            STDERR_NAME,
+            RUN_RESULT_NAME,
+        }
         freed = 0
         for file in self.path.rglob("*"):
             if file.is_file() and file.name not in keep and _is_dump(file):

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from orchestrator.errors import ConfigError, Error, ReadError, RunDirError
 from orchestrator.run.engine import engine_version
+from orchestrator.run.paraview import write_series
 from orchestrator.run.pipeline import RunResult, execute, unfinished_result, write_result
 from orchestrator.run.rundir import RunDir
 from orchestrator.run.runspec import RunSpec
@@ -67,8 +68,18 @@ def run_task(spec: RunSpec, run_dir: str, keep_dumps: str, stop: StopFlag | None
         except Exception as exc:  # a bug must not end the sweep: it is data too
             log.exception("%s: unexpected error", spec.label)
             result = _failed(spec, path, "worker_error", f"{type(exc).__name__}: {exc}")
+        if keep_dumps == "all" and result.status == "complete":
+            _paraview_series(path)
         RunDir(path).prune_dumps(keep_dumps)
     return Outcome(result, socket.gethostname(), time.monotonic() - start)
+
+
+def _paraview_series(path: Path) -> None:
+    """The run's dump series for ParaView; a failure here costs the files, not the run."""
+    try:
+        write_series(path, RunDir(path).prepared().timestep)
+    except (Error, OSError, KeyError, ValueError) as exc:
+        log.warning("%s: no ParaView series: %s", path.name[:12], exc)
 
 
 def _failed(spec: RunSpec, path: Path, kind: str, reason: str) -> RunResult:

@@ -1,0 +1,189 @@
+"""ParaView output: every array of a written .vtp reads back equal to the engine's dump."""
+
+import json
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+from orchestrator.io.dump import read_dump, read_dump_frames
+from orchestrator.io.frame import ParticleFrame
+from orchestrator.io.vtk import write_pvd, write_vtp
+from orchestrator.layout import FINAL_DUMP, FINAL_VTP, RENDER_NAME, series_files
+
+
+def read_back(path):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+
+    reader = vtkXMLPolyDataReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    poly = reader.GetOutput()
+    data = poly.GetPointData()
+    arrays = {
+        data.GetArrayName(k): vtk_to_numpy(data.GetArray(k))
+        for k in range(data.GetNumberOfArrays())
+    }
+    return poly, vtk_to_numpy(poly.GetPoints().GetData()), arrays
+
+
+def dump_columns(path):
+    """The last frame's columns as the text says them, independently of read_dump."""
+    lines = path.read_text().splitlines()
+    start = max(k for k, line in enumerate(lines) if line.startswith("ITEM: ATOMS"))
+    columns = lines[start].split()[2:]
+    count = int(lines[start - 5])
+    rows = np.array([r.split() for r in lines[start + 1 : start + 1 + count]], dtype=float)
+    return {c: rows[:, k] for k, c in enumerate(columns)}
+
+
+def test_every_array_of_the_final_frame_reads_back_as_dumped(data_dir, tmp_path):
+    dump = data_dir / "heap_363.dump"
+    path = write_vtp(read_dump(dump), tmp_path / "final.vtp")
+    poly, points, arrays = read_back(path)
+    text = dump_columns(dump)
+    assert poly.GetNumberOfPoints() == 363
+    assert poly.GetNumberOfVerts() == 363  # a vertex per particle: ParaView draws them
+    assert sorted(arrays) == ["id", "mass", "radius", "type", "velocity"]
+    assert_allclose(points, np.column_stack([text["x"], text["y"], text["z"]]), rtol=0, atol=0)
+    assert_allclose(arrays["radius"], text["radius"], rtol=0, atol=0)
+    assert_allclose(arrays["mass"], text["mass"], rtol=0, atol=0)
+    assert arrays["velocity"].shape == (363, 3)
+    assert_allclose(
+        arrays["velocity"], np.column_stack([text["vx"], text["vy"], text["vz"]]), rtol=0, atol=0
+    )
+    assert_array_equal(arrays["id"], text["id"].astype(np.int64))
+    assert_array_equal(arrays["type"], text["type"].astype(np.int64))
+    assert arrays["id"].dtype == np.int64
+
+
+def test_a_clump_id_column_becomes_a_clump_id_array(data_dir, tmp_path):
+    lines = (data_dir / "heap_363.dump").read_text().splitlines()
+    header = next(k for k, line in enumerate(lines) if line.startswith("ITEM: ATOMS"))
+    lines[header] = lines[header].rstrip() + " id_multisphere"
+    bodies = [(k // 3) + 1 for k in range(363)]
+    for k in range(363):
+        lines[header + 1 + k] = lines[header + 1 + k].rstrip() + f" {bodies[k]}"
+    dump = tmp_path / "clumps.dump"
+    dump.write_text("\n".join(lines) + "\n")
+    frame = read_dump(dump)
+    assert_array_equal(frame.clump_ids, bodies)
+    _, _, arrays = read_back(write_vtp(frame, tmp_path / "clumps.vtp"))
+    assert_array_equal(arrays["clump_id"], bodies)
+
+
+def test_a_frame_without_velocities_or_masses_writes_what_it_has(tmp_path):
+    frame = ParticleFrame.from_arrays(np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]]), 0.5)
+    _, points, arrays = read_back(write_vtp(frame, tmp_path / "two.vtp"))
+    assert sorted(arrays) == ["id", "radius", "type"]
+    assert_allclose(points[1], [1.0, 2.0, 3.0])
+
+
+def test_a_pvd_lists_each_frame_at_its_simulated_time(tmp_path):
+    files = [tmp_path / "s" / f"{k}.vtp" for k in range(3)]
+    pvd = write_pvd([(0.0, files[0]), (0.25, files[1]), (0.5, files[2])], tmp_path / "s.pvd")
+    sets = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
+    assert [float(s.get("timestep")) for s in sets] == [0.0, 0.25, 0.5]
+    assert [s.get("file") for s in sets] == ["s/0.vtp", "s/1.vtp", "s/2.vtp"]  # relative
+
+
+def frames_dump(data_dir, steps):
+    """A multi-frame dump like rotating_drum's frames.dump: the heap at several steps."""
+    text = (data_dir / "heap_363.dump").read_text().splitlines()
+    frames = []
+    for k, step in enumerate(steps):
+        lines = list(text)
+        lines[1] = str(step)
+        header = next(j for j, line in enumerate(lines) if line.startswith("ITEM: ATOMS"))
+        for j in range(header + 1, header + 364):  # shift z so that frames differ
+            cells = lines[j].split()
+            cells[4] = repr(float(cells[4]) + 0.01 * k)
+            lines[j] = " ".join(cells)
+        frames.append("\n".join(lines))
+    return "\n".join(frames) + "\n"
+
+
+def test_a_runs_dump_series_becomes_a_pvd_in_simulated_seconds(data_dir, tmp_path):
+    from orchestrator.run.paraview import write_final_vtp, write_series
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / FINAL_DUMP).write_text((data_dir / "heap_363.dump").read_text())
+    steps = [1000, 2000, 3000]
+    (run / "frames.dump").write_text(frames_dump(data_dir, steps))
+    (run / "filled.dump").write_text((data_dir / "heap_363.dump").read_text())  # one frame
+    write_final_vtp(run)
+    assert (run / FINAL_VTP).is_file()
+    written = write_series(run, timestep_s=2.5e-5)
+    pvd, files = series_files(run, "frames", steps)
+    assert written == [pvd]  # the one-frame dump and the final dump are no series
+    sets = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
+    assert [float(s.get("timestep")) for s in sets] == pytest.approx([0.025, 0.05, 0.075])
+    dumped = read_dump_frames(run / "frames.dump")
+    for s, file, frame in zip(sets, files, dumped, strict=True):
+        assert (pvd.parent / s.get("file")) == file
+        _, points, arrays = read_back(file)
+        assert_allclose(points, frame.positions, rtol=0, atol=0)
+        assert_allclose(arrays["velocity"], frame.velocities, rtol=0, atol=0)
+
+
+def test_pruning_keeps_final_vtp_and_drops_the_series(data_dir, tmp_path):
+    from orchestrator.run.paraview import write_final_vtp, write_series
+    from orchestrator.run.rundir import RunDir
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "inputs.json").write_text(json.dumps({}))
+    (run / FINAL_DUMP).write_text((data_dir / "heap_363.dump").read_text())
+    (run / "frames.dump").write_text(frames_dump(data_dir, [10, 20]))
+    write_final_vtp(run)
+    write_series(run, 1e-5)
+    RunDir(run).prune_dumps("final")
+    left = sorted(p.relative_to(run).as_posix() for p in run.rglob("*") if p.is_file())
+    assert left == [FINAL_DUMP, FINAL_VTP, "inputs.json"]
+
+
+def test_a_sweep_worker_writes_the_series_only_with_keep_dumps_all(data_dir, tmp_path, monkeypatch):
+    """The worker, after a complete run: final.vtp always, the series with keep_dumps all."""
+    import orchestrator.run.worker as worker
+    from orchestrator.run.paraview import write_final_vtp
+    from orchestrator.run.pipeline import RunResult
+
+    def fake_execute(spec, path, stop=None, prepared=None):
+        (path / FINAL_DUMP).write_text((data_dir / "heap_363.dump").read_text())
+        (path / "frames.dump").write_text(frames_dump(data_dir, [100, 200]))
+        write_final_vtp(path)
+        return RunResult("id", "rotating_drum", "drum", {}, 1, "complete", run_dir=str(path))
+
+    class FakeRun:
+        def __init__(self, path):
+            self.path = path
+
+        def prepared(self):
+            return type(
+                "P", (), {"timestep": json.loads((self.path / RENDER_NAME).read_text())["timestep"]}
+            )()
+
+        def prune_dumps(self, keep):
+            return 0 if keep == "all" else pytest.fail("only keep_dumps: all is run here")
+
+    class FakeRunDir(FakeRun):
+        @classmethod
+        def open(cls, path):
+            return cls(path)
+
+    monkeypatch.setattr(worker, "execute", fake_execute)
+    monkeypatch.setattr(worker, "RunDir", FakeRunDir)
+    spec = type("S", (), {"engine": type("E", (), {"executable": "x"})(), "engine_version": "v"})()
+    monkeypatch.setattr(worker, "engine_version", lambda exe: "v")
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / RENDER_NAME).write_text(json.dumps({"timestep": 1e-4, "warnings": []}))
+    outcome = worker.run_task(spec, str(run), "all", None)
+    assert outcome.result.status == "complete"
+    pvd, files = series_files(run, "frames", [100, 200])
+    sets = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
+    assert [float(s.get("timestep")) for s in sets] == pytest.approx([0.01, 0.02])
+    assert all(f.is_file() for f in files)
