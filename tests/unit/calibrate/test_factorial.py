@@ -54,8 +54,11 @@ def test_conflicting_targets_are_no_overlap_naming_the_pair():
     }
     result = drive(Factorial(SPACE, impossible, levels=8))
     assert result.verdict == "no_overlap"
-    assert "mass_kg" in result.analysis.unreachable or result.analysis.conflicts
-    assert "mass_kg" in result.analysis.advice
+    # 4.7 kg is reached only at the corner (0.9, 0.0), where the angle is 31 deg, not the
+    # 35.9 deg asked for: mass_kg is reachable, and its band misses the angle's
+    assert result.analysis.unreachable == []
+    assert result.analysis.conflicts == [("aor_deg", "mass_kg")]
+    assert "aor_deg vs mass_kg" in result.analysis.advice
 
 
 def test_two_reachable_bands_that_do_not_meet_are_named_as_a_conflict():
