@@ -93,15 +93,23 @@ def test_a_jump_reported_as_flowed_false_gives_honest_answers(method):
     assert "rate_kg_s never reaches" in result.analysis.advice
 
 
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="known limitation (bench/README.md): without `flowed` the surfaces interpolate "
+    "across the jump and the probability analysis still answers `unique` on the arching "
+    "edge (sliding friction ~0.60, probability ~0.55-0.6) for a rate no run reaches",
+)
 @pytest.mark.parametrize("method", CALIBRATORS)
-def test_a_jump_in_the_value_alone_is_smoothed_into_a_false_answer(method):
-    """Known limitation: without ``flowed`` the surfaces interpolate across the jump, and
-    the band of an unreachable rate crosses the arching edge."""
+def test_a_jump_in_the_value_alone_is_no_overlap(method):
+    """The rate falls from 0.26 kg/s (the lowest while flowing) straight to 0 where the
+    orifice arches: no parameter set gives 0.2 kg/s, so the right verdict is
+    ``no_overlap``, as with the ``flowed`` flag. The calibrators do not find it yet; this
+    test asserts the right answer (strict xfail), so fixing it shows as XPASS."""
     unflagged = {"aor_deg": angle, "rate_kg_s": rate_with_jump}
     unreachable = {"aor_deg": band(angle, 0.5), "rate_kg_s": Target(value=0.2, error=0.02)}
     result = drive(CALIBRATORS[method](unreachable), measures=unflagged)
-    assert result.verdict != "no_overlap"
-    assert abs(result.parameters["sliding_friction"] - ARCHING_FRICTION) < 0.8 / 7
+    assert result.verdict == "no_overlap"
 
 
 def test_numpy_booleans_for_flowed_are_left_out_of_the_fits():
