@@ -5,8 +5,11 @@ from hypothesis import settings
 
 REPO = Path(__file__).resolve().parents[1]
 
-# Hypothesis keeps no example database: tests never write into the repo.
-settings.register_profile("demcal", database=None)
+# Hypothesis keeps no example database (tests never write into the repo), draws the same
+# examples on every run (derandomize: a failure in CI reproduces, and no run finds a new
+# one by chance beside the engine runs), and has no per-example deadline (a loaded
+# 2-core machine runs engine decks beside the unit tests; time is the suite's budget).
+settings.register_profile("demcal", database=None, derandomize=True, deadline=None)
 settings.load_profile("demcal")
 
 
