@@ -6,7 +6,6 @@ import random
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from orchestrator.run.engine import engine_version
 from orchestrator.run.runspec import build_specs, content_id
 from orchestrator.workflow.load import load_workflow
 from tests.sweep_workflow import workflow_data
@@ -76,9 +75,10 @@ def spec_of(data: dict, **build):
 
 
 def test_a_run_id_hashes_the_engine_version_and_every_canonical_field():
-    spec = spec_of(workflow_data())
+    # that the version is the installed engine's is tests/smoke/test_run_id.py's to say
+    spec = dataclasses.replace(spec_of(workflow_data()), engine_version="LIGGGHTS-PUBLIC 3.8.0")
     canonical = spec.canonical()
-    assert canonical["engine"]["version"] == engine_version("liggghts") != "unknown"
+    assert canonical["engine"]["version"] == "LIGGGHTS-PUBLIC 3.8.0"
     assert set(canonical) == {
         "run_id_version",
         "experiment",
