@@ -4,6 +4,7 @@ cylinder, three seeds each (six runs of 150-300 particles)."""
 import contextlib
 import io
 import json
+import statistics
 
 import pandas as pd
 import pytest
@@ -79,8 +80,17 @@ def test_deviation_is_measured_from_the_most_faithful_rung(ladder):
     knob = ladder["summary"]["knobs"]["particles"]
     assert knob["reference"] == "p300"
     assert table.loc["p300", "aor_deg_deviation"] == 0.0
-    difference = table.loc["p150", "aor_deg_mean"] - table.loc["p300", "aor_deg_mean"]
-    assert table.loc["p150", "aor_deg_deviation"] == pytest.approx(difference)
+    # the expected deviation from the runs themselves (the ledger), not from the report's
+    # own means: the mean angle of the three 150-particle runs minus the 300-particle ones
+    with Ledger.of(ladder["out"], create=False) as ledger:
+        rows = ledger.rows(status="complete")
+    angles = {
+        n: [r["measures"]["aor_deg"] for r in rows if r["measures"]["particles"] == n]
+        for n in COUNTS
+    }
+    assert [len(angles[n]) for n in COUNTS] == [SEEDS, SEEDS]
+    difference = statistics.fmean(angles[150]) - statistics.fmean(angles[300])
+    assert table.loc["p150", "aor_deg_deviation"] == pytest.approx(difference, abs=1e-9)
     assert table.loc["p150", "aor_deg_std"] > 0  # seeds differ
     # within the smoke target's error, and resolved by the seeds
     within = abs(difference) <= 1.0 and table.loc["p150", "aor_deg_deviation_se"] <= 1.0
