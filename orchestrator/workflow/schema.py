@@ -19,13 +19,16 @@ from pydantic import (
     model_validator,
 )
 
-from orchestrator.errors import ConfigError
+from orchestrator.errors import ConfigError, MeasureError
+from orchestrator.experiments import REGISTRY, get_experiment
+from orchestrator.experiments.base import GENERIC_MEASURES
 from orchestrator.inputs.base import Strict, Token, refuse_non_finite
 from orchestrator.inputs.contact import Contact
 from orchestrator.inputs.engine import EngineConfig
 from orchestrator.inputs.fidelity import Fidelity
 from orchestrator.inputs.material import Material
 from orchestrator.inputs.parameters import PARAMETERS, Range, with_values
+from orchestrator.measures.image_aor import image_angle_of_repose, load_image
 from orchestrator.workflow.configs import (
     CalibrationConfig,
     DesignConfig,
@@ -175,9 +178,6 @@ class Target(Strict):
 
 
 def _photo_angle(photo: str, data: dict) -> float:
-    from orchestrator.errors import MeasureError
-    from orchestrator.measures.image_aor import image_angle_of_repose, load_image
-
     try:
         measured = image_angle_of_repose(
             load_image(photo),
@@ -204,8 +204,6 @@ class ExperimentConfig(Strict):
 
     @model_validator(mode="after")
     def _known_to_experiment(self) -> ExperimentConfig:
-        from orchestrator.experiments import get_experiment
-
         experiment = get_experiment(self.kind)
         validate_nested(experiment.Geometry, self.geometry, "geometry")
         validate_nested(Fidelity, self.fidelity, "fidelity")
@@ -287,8 +285,6 @@ class Workflow(Strict):
     @model_validator(mode="after")
     def _fidelity_fits_experiments(self) -> Workflow:
         """An experiment whose deck cannot model a periodic depth refuses it."""
-        from orchestrator.experiments import REGISTRY
-
         plane_tests = [kind for kind, e in REGISTRY.items() if e.takes_periodic_depth]
         for k, config in enumerate(self.experiments):
             if REGISTRY[config.kind].takes_periodic_depth:
@@ -347,9 +343,6 @@ class Workflow(Strict):
     def _check_ladder(self, ladder: FidelityLadderConfig) -> None:
         """The ladder's experiment exists, its tolerances name measures, and every rung's
         overrides give a valid workflow."""
-        from orchestrator.experiments import get_experiment
-        from orchestrator.experiments.base import GENERIC_MEASURES
-
         if ladder.experiment is not None:
             try:
                 self.experiment(ladder.experiment)
