@@ -76,7 +76,7 @@ ENGINE_BUDGET = 24
 def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, batch: int):
     from orchestrator.calibrate.factorial import Factorial
     from orchestrator.calibrate.gsmc import GSMC
-    from orchestrator.workflow.schema import Target
+    from orchestrator.workflow.targets import Target
 
     targets = {m: Target(value=t, error=problem.errors[m]) for m, t in problem.targets.items()}
     if method == "factorial":

@@ -51,7 +51,7 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
     """One calibration of one problem, told the scattered runs."""
     from orchestrator.calibrate.factorial import Factorial
     from orchestrator.calibrate.gsmc import GSMC
-    from orchestrator.workflow.schema import Target
+    from orchestrator.workflow.targets import Target
 
     problem = replace(problems.PROBLEMS[name], noise=scatter)
     targets = {m: Target(value=t, error=problem.errors[m]) for m, t in problem.targets.items()}

@@ -4,6 +4,6 @@ from orchestrator.calibrate.base import Calibrator, Observation, Result
 from orchestrator.calibrate.factorial import Factorial
 from orchestrator.calibrate.gsmc import GSMC
 from orchestrator.calibrate.space import Space
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 __all__ = ["GSMC", "Calibrator", "Factorial", "Observation", "Result", "Space", "Target"]

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.stats import norm, qmc
 
 from orchestrator.calibrate.surrogate import Surface, believed
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 CANDIDATES = 2048
 SAMPLES = 256

@@ -10,7 +10,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from orchestrator.calibrate.region import Predictor, Probe
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 #: Isolines closer than this (degrees between the gradients) are "nearly parallel".
 PARALLEL_DEG = 20.0

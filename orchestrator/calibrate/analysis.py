@@ -26,16 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from orchestrator.calibrate import advice as says
-from orchestrator.calibrate.region import (
-    BASE_SAMPLES,
-    InBand,
-    Predictor,
-    Region,
-    locate,
-    region_of,
-)
+from orchestrator.calibrate.region import BASE_SAMPLES, InBand, Predictor, Region, locate, region_of
 from orchestrator.calibrate.space import Space
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 #: A band is excluded where the surface's mean lies more than this many posterior
 #: standard deviations beyond it; the bands "do not meet" when no point has none excluded.

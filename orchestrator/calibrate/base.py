@@ -15,7 +15,7 @@ from orchestrator.calibrate.region import Region
 from orchestrator.calibrate.space import Space
 from orchestrator.calibrate.surrogate import Surface, noise_floor
 from orchestrator.errors import ConfigError
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 log = logging.getLogger(__name__)
 

@@ -33,7 +33,8 @@ from orchestrator.sweep.launcher import run_sweep
 from orchestrator.sweep.ledger import Ledger
 from orchestrator.sweep.plan import executor_config
 from orchestrator.workflow.load import load_workflow
-from orchestrator.workflow.schema import Target, Workflow
+from orchestrator.workflow.schema import Workflow
+from orchestrator.workflow.targets import Target
 
 log = logging.getLogger(__name__)
 

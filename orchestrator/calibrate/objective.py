@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from scipy.optimize import minimize
 from scipy.stats import norm, qmc
 
 from orchestrator.calibrate.space import Space
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 #: ``unit points -> (mean, std of the mean)`` of one measure's surface, noise excluded.
 Predictor = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]

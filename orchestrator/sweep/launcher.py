@@ -31,14 +31,7 @@ from orchestrator.run.executors import open_backend
 from orchestrator.run.rundir import RunDir
 from orchestrator.run.runspec import RUN_ID_VERSION, RunSpec
 from orchestrator.run.worker import Outcome, run_task
-from orchestrator.sweep.ledger import (
-    STATUSES,
-    Finished,
-    Ledger,
-    LedgerDamaged,
-    LedgerError,
-    NewRun,
-)
+from orchestrator.sweep.ledger import STATUSES, Finished, Ledger, LedgerDamaged, LedgerError, NewRun
 from orchestrator.sweep.plan import executor_config, plan
 from orchestrator.sweep.repair import NOT_RUN_KINDS, Rebuilt, open_ledger, rebuild
 from orchestrator.sweep.repair import entry as ledger_entry

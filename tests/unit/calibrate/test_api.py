@@ -10,7 +10,7 @@ from orchestrator.calibrate.base import INVALID_MEASURE
 from orchestrator.calibrate.factorial import Factorial
 from orchestrator.calibrate.gsmc import GSMC
 from orchestrator.errors import ConfigError
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 from tests.unit.analytic import MEASURES, SPACE, TRUTH, angle, drive, mass
 
 

@@ -14,7 +14,7 @@ import pytest
 
 from orchestrator.calibrate.factorial import Factorial
 from orchestrator.calibrate.gsmc import GSMC
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
 
 CALIBRATORS = {

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from orchestrator.calibrate.factorial import Factorial
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
 
 CELL = {"sliding_friction": 0.8 / 7, "rolling_friction": 0.5 / 7}

@@ -3,7 +3,7 @@ import pytest
 
 from orchestrator.calibrate.gsmc import GSMC
 from orchestrator.errors import ConfigError
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass, twin_angle
 
 CELL = {"sliding_friction": 0.8 / 7, "rolling_friction": 0.5 / 7}

@@ -5,7 +5,7 @@ and may repeat a set when the runs scatter."""
 import numpy as np
 
 from orchestrator.calibrate.gsmc import GSMC
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
 
 

@@ -11,7 +11,7 @@ from orchestrator.calibrate.gsmc import GSMC
 from orchestrator.calibrate.loop import make_calibrator
 from orchestrator.calibrate.surrogate import Surface, noise_floor
 from orchestrator.workflow.load import load_workflow
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, mass
 
 

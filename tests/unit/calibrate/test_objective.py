@@ -1,7 +1,7 @@
 import pytest
 
 from orchestrator.calibrate.objective import compare, cumulative_error
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 TARGETS = {"aor_deg": Target(value=30.0, error=1.0), "mass_kg": Target(value=2.0, error=0.5)}
 

@@ -8,7 +8,7 @@ from scipy.stats import norm
 
 from orchestrator.calibrate.analysis import analyse
 from orchestrator.calibrate.space import Space
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 SPACE2 = Space.of({"s": (0.0, 1.0), "r": (0.0, 0.5)})
 SPACE3 = Space.of({"s": (0.0, 1.0), "r": (0.0, 0.5), "c": (1.0, 3.0)})

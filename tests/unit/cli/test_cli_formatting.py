@@ -11,7 +11,7 @@ from orchestrator.calibrate.loop import Calibration
 from orchestrator.cli import formatting
 from orchestrator.run.pipeline import RunResult
 from orchestrator.stages import StagedCalibration, StageResult
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 
 def run_result(**changes) -> RunResult:

@@ -1,6 +1,6 @@
 from orchestrator.calibrate.factorial import Factorial
 from orchestrator.report.calibration_plots import plot_calibration
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
 
 

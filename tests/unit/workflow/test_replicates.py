@@ -9,7 +9,7 @@ import yaml
 from orchestrator.errors import ConfigError
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.replicates import band
-from orchestrator.workflow.schema import Target
+from orchestrator.workflow.targets import Target
 
 #: mean 31.2, sample variance (0^2 + 0.7^2 + 0.8^2 + 0.1^2) / 3 = 0.38
 REPLICATES = [31.2, 30.5, 32.0, 31.1]
