@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import threading
 import time
 from dataclasses import asdict, dataclass, field
@@ -161,5 +162,9 @@ def _check_fresh(dump: Path, started: float) -> None:
 
 
 def write_result(run_dir: Path, result: RunResult) -> None:
-    """``result.json``: what the run measured or how it failed."""
-    (run_dir / RUN_RESULT_NAME).write_text(json.dumps(result.to_json(), indent=2, default=float))
+    """``result.json``: what the run measured or how it failed, written whole or not at all
+    (a launcher killed mid-write must not leave half a result that a resume would adopt)."""
+    target = run_dir / RUN_RESULT_NAME
+    partial = target.with_name(f".{RUN_RESULT_NAME}.partial")
+    partial.write_text(json.dumps(result.to_json(), indent=2, default=float))
+    os.replace(partial, target)

@@ -102,8 +102,11 @@ def resumed(tmp_path_factory) -> Resumed:
     at_kill = statuses(out)
     complete_files = {}
     for run_id, status in at_kill.items():
-        if status == "complete":
-            result = out / RUNS_DIR / run_id / RUN_RESULT_NAME
+        result = out / RUNS_DIR / run_id / RUN_RESULT_NAME
+        finished = result.exists() and json.loads(result.read_text())["status"] == "complete"
+        if status == "complete" or (status == "running" and finished):
+            # a run whose worker wrote its result just before the kill, unrecorded yet,
+            # is adopted from its folder on resume, not run again
             complete_files[run_id] = (result.read_bytes(), result.stat().st_mtime_ns)
     report = run_sweep(workflow, out=out, workers=2)
     assert report.ok, report.failures
@@ -123,6 +126,8 @@ def test_a_killed_sweep_resumes_and_every_run_completes_exactly_once(resumed):
     assert run_dirs == sorted(rows)  # one directory per run, no scratch copies
     for run_id, status in resumed.at_kill.items():
         expected = {"complete": 1, "running": 2, "pending": 1}[status]
+        if run_id in resumed.complete_files:
+            expected = 1
         assert rows[run_id]["attempts"] == expected, (status, rows[run_id])
     for run_id, (content, mtime) in resumed.complete_files.items():
         result = resumed.out / RUNS_DIR / run_id / RUN_RESULT_NAME
