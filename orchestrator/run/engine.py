@@ -19,7 +19,7 @@ import subprocess
 import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -85,6 +85,21 @@ def command(deck: Path, config: EngineConfig) -> list[str]:
     return [stdbuf, "-oL", "-eL", *argv] if stdbuf else argv
 
 
+#: Open MPI's switch that keeps a singleton (one rank, no mpirun) from spawning ``orted``:
+#: a trivial deck starts in 0.28 s with it against 0.40 s without (measured on Debian's
+#: liggghts, 2 cores).
+SINGLETON_ISOLATED = "OMPI_MCA_ess_singleton_isolated"
+
+
+def environment(config: EngineConfig, base: Mapping[str, str]) -> dict[str, str]:
+    """The engine's environment: Open MPI may run as root (CI containers are root), and a
+    single-rank run skips the singleton's ``orted`` start-up unless the caller set it."""
+    env = {**base, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    if config.mpi_ranks == 1:
+        env.setdefault(SINGLETON_ISOLATED, "1")
+    return env
+
+
 def run_engine(
     deck: Path,
     config: EngineConfig,
@@ -96,7 +111,7 @@ def run_engine(
     deck = Path(deck).resolve()
     run_dir = deck.parent
     argv = supervised(command(deck, config), config.timeout_s)
-    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    env = environment(config, os.environ)
     log_path = run_dir / LOG_NAME
     log_path.unlink(missing_ok=True)
     start = time.monotonic()

@@ -3,7 +3,13 @@ import pytest
 from orchestrator.errors import SimulationError
 from orchestrator.inputs.engine import EngineConfig
 from orchestrator.io.enginelog import parse_log
-from orchestrator.run.engine import EngineResult, _classify, command
+from orchestrator.run.engine import (
+    SINGLETON_ISOLATED,
+    EngineResult,
+    _classify,
+    command,
+    environment,
+)
 
 HEADER = (
     "    Step    Atoms         KinEng  rotational_ke           vrms           vmax        simtime"
@@ -142,6 +148,13 @@ def test_mpi_ranks_prefix_mpirun(tmp_path, monkeypatch):
         "-echo",
         "none",
     ]
+
+
+def test_a_single_rank_run_skips_the_mpi_singleton_start_up_unless_the_user_chose():
+    assert environment(EngineConfig(), {})[SINGLETON_ISOLATED] == "1"
+    assert environment(EngineConfig(), {SINGLETON_ISOLATED: "0"})[SINGLETON_ISOLATED] == "0"
+    assert SINGLETON_ISOLATED not in environment(EngineConfig(mpi_ranks=2), {})
+    assert environment(EngineConfig(), {"PATH": "/x"})["PATH"] == "/x"
 
 
 def test_progress_follows_the_log_incrementally(tmp_path):
