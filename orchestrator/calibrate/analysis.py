@@ -52,12 +52,26 @@ class Analysis:
     probability: float = 0.0  # that the answer has every measure in its band
     expected_error: float = 0.0
     region: Region | None = None
+    #: the posterior std of each measure's noise-free mean at the answer
+    uncertainty: dict[str, float] = field(default_factory=dict)
+    #: each band's half-width (the target's error, widened when asked)
+    half_widths: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def precision(self) -> float:
+        """How well the answer's measures are known: the largest posterior std of a
+        measure's mean at the answer as a share of its band's half-width (inf if unknown)."""
+        shares = [
+            u / self.half_widths[n] for n, u in self.uncertainty.items() if n in self.half_widths
+        ]
+        return max(shares) if shares else float("inf")
 
     def to_json(self) -> dict:
         return {
             "verdict": self.verdict,
             "parameters": self.best,
             "predicted": self.predicted,
+            "predicted_std": self.uncertainty,
             "probability_in_band": self.probability,
             "cumulative_error": self.cumulative_error,
             "expected_cumulative_error": self.expected_error,
@@ -156,6 +170,8 @@ def analyse(
         "probability": found.probability,
         "expected_error": found.expected,
         "region": region,
+        "uncertainty": found.std,
+        "half_widths": dict(inband.widths),
     }
 
     def joined(*parts: str) -> str:

@@ -10,9 +10,16 @@ unchanged) until that many runs of it have been told, so ``ask`` is idempotent u
 told. ``budget`` counts runs, repeats included.
 
 The loop stops when the answer's probability of having every measure inside its band
-(``analysis``) reaches ``confidence`` and the region has stopped moving (over the last
-round the answer moved less than ``settle`` of the unit box, and no extent by more), or
-when the budget is spent.
+(``analysis``) reaches ``confidence``, the answer is known to ``precision`` (every
+measure's posterior std of the mean there at most that share of its band's half-width)
+and the region has stopped moving (over the last round the answer moved less than
+``settle`` of the unit box, and no extent by more), or when the budget is spent.
+
+Why ``precision``: under scatter as large as the band, the probability reaches 0.9 after
+10-16 runs with the answer anywhere in the band (median 0.03 of the box from the truth
+on bench/noise.py's problems); asking that the answer's measures be known to a quarter
+of a band spends 20-30 runs there and halves that distance. Without scatter the
+posterior is tight at once, and the stop comes as early as before.
 """
 
 from __future__ import annotations
@@ -51,6 +58,7 @@ class GSMC(Calibrator):
         improvement_tol: float = 0.05,
         repeats: int = 1,
         confidence: float = 0.9,
+        precision: float = 0.25,
         settle: float = 0.02,
         seed: int = 0,
         **options,
@@ -72,6 +80,11 @@ class GSMC(Calibrator):
                 f"calibration.confidence: 0 < confidence < 1 must hold, got {confidence:g}",
                 field="calibration.confidence",
             )
+        if precision <= 0.0:
+            raise ConfigError(
+                f"calibration.precision: a share of the band's half-width > 0, got {precision:g}",
+                field="calibration.precision",
+            )
         self.budget = budget
         self.batch = batch
         self.repeats = repeats
@@ -80,6 +93,7 @@ class GSMC(Calibrator):
         self.kappa = kappa
         self.improvement_tol = improvement_tol
         self.confidence = confidence
+        self.precision = precision
         self.settle = settle
         self.history: list[dict] = []
         self._pending: list[list] = []  # [unit point, params, runs still to tell]
@@ -123,9 +137,10 @@ class GSMC(Calibrator):
         if self._settled(row):
             self._stop_reason = (
                 f"the answer has every measure inside its band with probability "
-                f"{row['p_in_band']:.3f} >= {self.confidence:g}, and over the last round it "
-                f"moved {row['moved']:.3g} and the region's extents {row['extents_moved']:.3g} "
-                f"of the unit box (< {self.settle:g})"
+                f"{row['p_in_band']:.3f} >= {self.confidence:g}, its measures are known to "
+                f"{row['precision']:.2f} <= {self.precision:g} of a band's half-width, and "
+                f"over the last round it moved {row['moved']:.3g} and the region's extents "
+                f"{row['extents_moved']:.3g} of the unit box (< {self.settle:g})"
             )
             self.history.append(row)
             return []
@@ -168,6 +183,7 @@ class GSMC(Calibrator):
             "runs": self.runs,
             "answer": self.space.to_unit([analysis.best])[0].tolist(),
             "p_in_band": analysis.probability,
+            "precision": analysis.precision,
             "verdict": analysis.verdict,
             "extents": {k: list(v) for k, v in region.extents.items()},
             "best_cumulative_error": analysis.cumulative_error,
@@ -185,6 +201,7 @@ class GSMC(Calibrator):
             row["extents_moved"] = self._extents_moved(previous["extents"], row["extents"])
         return (
             row["p_in_band"] >= self.confidence
+            and row["precision"] <= self.precision
             and row["moved"] < self.settle
             and row["extents_moved"] < self.settle
         )
@@ -234,6 +251,7 @@ class GSMC(Calibrator):
                 "history": self.history,
                 "repeats": self.repeats,
                 "confidence": self.confidence,
+                "precision": self.precision,
                 **self.result_extra(),
             },
         )

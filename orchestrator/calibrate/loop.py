@@ -143,6 +143,7 @@ def make_calibrator(workflow: Workflow, workers: int = 1) -> Calibrator:
         improvement_tol=cfg.improvement_tol,
         repeats=cfg.repeats,
         confidence=cfg.confidence,
+        precision=cfg.precision,
         **common,
     )
 

@@ -49,6 +49,7 @@ class Probe:
     probability: np.ndarray  # in every band
     per_measure: dict[str, np.ndarray]  # in each band
     mean: dict[str, np.ndarray]
+    std: dict[str, np.ndarray]  # posterior std of each measure's noise-free mean
     expected: np.ndarray  # expected cumulative error, sum_i w_i E[((y_i - t_i) / e_i)^2]
     #: how many posterior standard deviations each measure's mean lies beyond its band
     beyond: dict[str, np.ndarray]
@@ -62,6 +63,7 @@ class Probe:
             np.concatenate([self.probability, other.probability]),
             cat(self.per_measure, other.per_measure),
             cat(self.mean, other.mean),
+            cat(self.std, other.std),
             np.concatenate([self.expected, other.expected]),
             cat(self.beyond, other.beyond),
         )
@@ -90,7 +92,7 @@ class InBand:
         points = np.atleast_2d(points)
         total = np.ones(len(points))
         expected = np.zeros(len(points))
-        per, means, beyond = {}, {}, {}
+        per, means, stds, beyond = {}, {}, {}, {}
         for name, target in self.targets.items():
             mean, std = self.predictors[name](points)
             mean, std = np.asarray(mean, float), np.maximum(np.asarray(std, float), 1e-12)
@@ -98,7 +100,7 @@ class InBand:
             p = norm.cdf((target.value + half - mean) / std) - norm.cdf(
                 (target.value - half - mean) / std
             )
-            per[name], means[name] = p, mean
+            per[name], means[name], stds[name] = p, mean, std
             beyond[name] = (np.abs(mean - target.value) - half) / std
             total = total * p
             w = self.weights.get(name, 1.0)
@@ -108,7 +110,7 @@ class InBand:
         if self.blocked is not None:
             closed = self.blocked(points)
             beyond = {n: np.where(closed, np.inf, b) for n, b in beyond.items()}
-        return Probe(points, total, per, means, expected, beyond)
+        return Probe(points, total, per, means, stds, expected, beyond)
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
         return self.probe(points).probability
@@ -168,6 +170,7 @@ class Located:
     probability: float
     expected: float
     mean: dict[str, float]
+    std: dict[str, float]
     samples: Probe
     base: int  # how many of the samples are the first Sobol cloud
 
@@ -196,6 +199,7 @@ def locate(inband: InBand, dim: int, *, level: float, samples: int = BASE_SAMPLE
         float(probe.probability[k]),
         float(probe.expected[k]),
         {n: float(v[k]) for n, v in probe.mean.items()},
+        {n: float(v[k]) for n, v in probe.std.items()},
         probe,
         samples,
     )

@@ -160,7 +160,9 @@ class CalibrationConfig(Strict):
     largest share of a parameter's range the feasible region may span to be "unique".
     The region is where every measure's noise-free mean is inside its band with
     probability >= ``region_level``; GSMC stops once its answer's probability reaches
-    ``confidence`` and the region has stopped moving (or on budget).
+    ``confidence``, its measures are known to ``precision`` (posterior std of each
+    measure's mean at the answer, as a share of the band's half-width) and the region has
+    stopped moving (or on budget).
     """
 
     method: Literal["factorial", "gsmc"]
@@ -176,6 +178,7 @@ class CalibrationConfig(Strict):
     improvement_tol: float = Field(0.05, ge=0)
     seed: int = Field(0, ge=0)
     confidence: float = Field(0.9, gt=0, lt=1)
+    precision: float = Field(0.25, gt=0)
     region_level: float = Field(0.5, gt=0, lt=1)
 
     @model_validator(mode="after")

@@ -3,8 +3,10 @@ the region has settled, explores by uncertainty times success when improvement i
 and may repeat a set when the runs scatter."""
 
 import numpy as np
+import pytest
 
 from orchestrator.calibrate.gsmc import GSMC
+from orchestrator.errors import ConfigError
 from orchestrator.workflow.targets import Target
 from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
 
@@ -45,6 +47,32 @@ def test_a_stop_before_the_budget_always_means_the_confidence_was_reached():
             assert "0.95" in result.stop_reason
         else:
             assert "budget" in result.stop_reason
+
+
+def test_under_scatter_it_stops_only_once_the_answer_is_known_to_its_precision():
+    """Scatter as wide as the band: the probability reaches 0.9 long before the answer's
+    measures are known to a quarter of a band (bench/noise.py: 10-16 runs against 20-30);
+    a stop before the budget means every measure's posterior std at the answer is at most
+    ``precision`` of its half-width, and a looser precision stops no later."""
+    targets = crossing()
+    runs = {}
+    for precision in (0.25, 1.0):
+        cal = GSMC(SPACE, targets, budget=30, batch=2, seed=1, precision=precision)
+        result = drive(cal, noise=0.0, measures=_scattered(1, targets))
+        runs[precision] = result.runs
+        analysis = result.analysis
+        shares = {n: analysis.uncertainty[n] / targets[n].error for n in targets}
+        assert analysis.precision == max(shares.values())
+        if result.runs < 30:
+            assert cal.history[-1]["precision"] <= precision
+            assert f"<= {precision:g} of a band" in result.stop_reason
+    assert runs[1.0] < runs[0.25]
+
+
+def test_precision_must_be_positive():
+    with pytest.raises(ConfigError, match="calibration.precision") as info:
+        GSMC(SPACE, crossing(), precision=0.0)
+    assert info.value.field == "calibration.precision"
 
 
 def _scattered(seed, targets):
