@@ -3,7 +3,7 @@
 ACCES (the ``coexist`` package) reads the block between the two ``ACCESS PARAMETERS``
 comments for the free parameters, then runs a generated copy of this file once per
 evaluation, in its own Python process, with the parameters it chose substituted in.
-The problem and seed come from the environment that bench/peers_runner.py sets. The
+The problem, seed and scatter come from the environment that bench/peers_runner.py sets. The
 ``parameters`` table is built with pandas in the format ``coexist.create_parameters``
 makes (start at the centre, sigma 40 % of the range) so that each evaluation process
 does not import coexist itself. A failed run raises: ACCES then has no result for it and
@@ -19,7 +19,7 @@ import pandas as pd
 sys.path.insert(0, os.environ["BENCH_DIR"])
 import problems
 
-problem = problems.PROBLEMS[os.environ["BENCH_PROBLEM"]]
+problem = problems.problem_named(os.environ["BENCH_PROBLEM"], os.environ.get("BENCH_SCATTER"))
 low, high = problems.bounds(problem.space)
 parameters = pd.DataFrame(
     {

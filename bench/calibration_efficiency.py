@@ -51,8 +51,10 @@ import problems
 HERE = Path(__file__).resolve().parent
 PEERS_PYTHON = HERE / ".venv-peers" / "bin" / "python"
 METHODS = ("factorial", "random", "gsmc", "grainlearning", "acces")
+#: The methods that run in demcal's environment (the others in the peers').
+DEMCAL_SIDE = ("factorial", "random", "gsmc")
 LABELS = {
-    "factorial": "factorial 8x8 (demcal)",
+    "factorial": "factorial (demcal)",
     "random": "random search",
     "gsmc": "GSMC (demcal)",
     "grainlearning": "GrainLearning IBF",
@@ -67,20 +69,24 @@ COLORS = {
 }
 #: One factorial grid spacing in the unit box: an answer this close "matches" it.
 MATCH = 1.0 / 7.0
-#: Runs of each method but the factorial on the engine problem (~20 s of CPU each; three
-#: rounds of the peers' populations of 8).
-ENGINE_BUDGET = 24
+#: Runs of each method but the factorial on the engine problem (~25 s of CPU each; the
+#: done-when budget of issue 16).
+ENGINE_BUDGET = 30
+#: Engine seeds of the engine problem's target: its mean scatters by 1/sqrt(5) of a run.
+TARGET_RUNS = 5
 
 
 # --- demcal's methods and the random baseline (this environment) -------------------------
-def demcal_case(method: str, problem: problems.Problem, seed: int, budget: int, batch: int):
+def demcal_case(
+    method: str, problem: problems.Problem, seed: int, budget: int, batch: int, levels: int = 8
+):
     from orchestrator.calibrate.factorial import Factorial
     from orchestrator.calibrate.gsmc import GSMC
     from orchestrator.workflow.targets import Target
 
     targets = {m: Target(value=t, error=problem.errors[m]) for m, t in problem.targets.items()}
     if method == "factorial":
-        cal = Factorial(problem.space, targets, levels=8)
+        cal = Factorial(problem.space, targets, levels=levels)
     else:
         cal = GSMC(problem.space, targets, budget=budget, batch=batch, seed=seed)
     rng = np.random.default_rng([seed, 0])
@@ -223,25 +229,16 @@ def run_all(args) -> dict:
     for name in args.problems:
         problem = problems.PROBLEMS[name]
         for seed in args.seeds:
-            print(f"  {name} seed {seed}: factorial, random, gsmc", file=sys.stderr, flush=True)
+            print(f"  {name} seed {seed}: {', '.join(args.methods)}", file=sys.stderr, flush=True)
             fixed = {"problem": name, "seed": seed}
-            cases.append(
-                {
-                    "method": "factorial",
-                    **fixed,
-                    **timed(demcal_case, "factorial", problem, seed, 0, 1),
-                }
-            )
-            cases.append(
-                {"method": "random", **fixed, **timed(random_case, problem, seed, args.budget)}
-            )
-            cases.append(
-                {
-                    "method": "gsmc",
-                    **fixed,
-                    **timed(demcal_case, "gsmc", problem, seed, args.budget, args.batch),
-                }
-            )
+            for method in args.methods:
+                if method == "random":
+                    done = timed(random_case, problem, seed, args.budget)
+                elif method == "factorial":
+                    done = timed(demcal_case, "factorial", problem, seed, 0, 1, args.levels)
+                else:
+                    done = timed(demcal_case, "gsmc", problem, seed, args.budget, args.batch)
+                cases.append({"method": method, **fixed, **done})
     versions = {}
     if peers_started:
         print("  waiting for the peers (GrainLearning, ACCES)", file=sys.stderr, flush=True)
@@ -262,22 +259,26 @@ def run_all(args) -> dict:
 
 
 def check_answers(cases: list[dict]) -> None:
-    """Run every answer of an engine problem once: whether it is in band is known only so."""
+    """Run every answer of an engine problem with the check seeds: whether the mean of
+    its measures is in band is known only so."""
     for name in dict.fromkeys(c["problem"] for c in cases):
         problem = problems.PROBLEMS[name]
         if not isinstance(problem, problems.EngineProblem):
             continue
         mine = [c for c in cases if c["problem"] == name and c.get("answer")]
         print(f"  {name}: running the {len(mine)} answers", file=sys.stderr, flush=True)
-        values = problem.evaluate_many([c["answer"] for c in mine])
-        for case, measured in zip(mine, values, strict=True):
-            case["answer_measures"] = measured
+        for case in mine:
+            case["answer_runs"] = problem.check_runs(case["answer"])
+            case["answer_measures"] = problems.mean_of(case["answer_runs"])
 
 
 def ensure_targets(names) -> None:
     if "engine" in names and not (problems.ENGINE_DIR / problems.TARGETS_FILE).is_file():
-        print("  engine: making the hidden target (3 seeds at the truth)", file=sys.stderr)
-        problems.forward("targets")
+        print(
+            f"  engine: making the hidden target ({TARGET_RUNS} seeds at the truth)",
+            file=sys.stderr,
+        )
+        problems.forward("targets", "", "--seeds", str(TARGET_RUNS))
 
 
 # --- the table ---------------------------------------------------------------------------
@@ -581,6 +582,14 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="ACCES runner processes")
     parser.add_argument("--peers-python", type=Path, default=PEERS_PYTHON)
     parser.add_argument("--no-peers", action="store_true")
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        choices=DEMCAL_SIDE,
+        default=list(DEMCAL_SIDE),
+        help="the methods run in this environment (default all)",
+    )
+    parser.add_argument("--levels", type=int, default=8, help="factorial levels per parameter")
     parser.add_argument("--chart-only", action="store_true")
     parser.add_argument("--out", type=Path, default=HERE / "out")
     args = parser.parse_args(argv)

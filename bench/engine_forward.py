@@ -1,19 +1,21 @@
-"""The engine forward model of the calibration-efficiency benchmark (demcal's Python).
+"""The engine forward model of the calibration benchmarks (demcal's Python).
 
-One evaluation is one parameter set run through demcal's sweep on the two smoke decks
-of workflows/gsmc_example.yaml (a 500-sphere lifting cylinder and an ~1800-sphere
-draw-down slab), merged into the four calibration measures. Every calibrator of the
+One evaluation is one parameter set run through demcal's sweep on the two decks of
+bench/engine_problem.yaml (a 500-sphere rotating drum and an ~1800-sphere periodic
+draw-down slab), merged into the three calibration measures. Every calibrator of the
 benchmark, the peers' included (their environment calls this script), goes through
-here, so all of them see the same engine, seeds and ledger: a point asked twice runs
-once. Calls take a blocking lock, so concurrent callers (ACCES starts a process per
-evaluation) queue instead of oversubscribing the two cores.
+here, so all of them see the same engine and ledger. A point may carry an engine
+``seed`` (default 1): the benchmark's callers draw one per evaluation, so that a point
+asked twice is a fresh draw of the engine's scatter, as on a user's machine, and a
+rerun of the benchmark finds its runs cached. Calls take a blocking lock, so concurrent
+callers (ACCES starts a process per evaluation) queue instead of oversubscribing.
 
     .venv/bin/python bench/engine_forward.py targets            # the hidden target, once
-    echo '[{"sliding_friction": 0.5, "rolling_friction": 0.2}]' \\
+    echo '[{"sliding_friction": 0.5, "rolling_friction": 0.2, "seed": 7}]' \\
         | .venv/bin/python bench/engine_forward.py evaluate     # -> JSON list, null = failed
 
 ``targets`` runs the decks at problems.TRUTH with engine seeds that no evaluation uses
-and writes their mean and spread to bench/out/engine/targets.json.
+(TARGET_SEED on) and writes their mean and spread to bench/out/engine/targets.json.
 """
 
 from __future__ import annotations
@@ -36,9 +38,9 @@ from orchestrator.sweep.launcher import run_sweep
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.schema import Workflow
 
-WORKFLOW = problems.REPO / "workflows" / "gsmc_example.yaml"
-#: Engine seeds of the target runs; evaluations use the workflow's (seed 1).
-TARGET_SEED = 101
+WORKFLOW = problems.REPO / "bench" / "engine_problem.yaml"
+#: Engine seeds of the target runs (TARGET_SEED, +1, ...); no evaluation draws them.
+TARGET_SEED = problems.TARGET_SEED
 WORKERS = 2
 
 
@@ -92,10 +94,15 @@ def run(wf: Workflow, points: list[dict], repeats: int = 1) -> list[tuple[dict, 
 
 
 def evaluate(points: list[dict]) -> list[dict | None]:
-    wf = workflow()
-    points = [{n: float(p[n]) for n in problems.NAMES} for p in points]
-    told = {tuple(sorted(p.items())): m for p, m in run(wf, points)}
-    return [usable(told.get(tuple(sorted(p.items())))) for p in points]
+    """The measures of every point, each at its own engine seed (default 1)."""
+    seeds = [int(p.get("seed", 1)) for p in points]
+    params = [{n: float(p[n]) for n in problems.NAMES} for p in points]
+    told: dict[tuple, dict | None] = {}
+    for seed in dict.fromkeys(seeds):
+        group = [q for q, s in zip(params, seeds, strict=True) if s == seed]
+        for p, m in run(workflow(seed), group):
+            told[(seed, *sorted(p.items()))] = m
+    return [usable(told.get((s, *sorted(p.items())))) for p, s in zip(params, seeds, strict=True)]
 
 
 def targets(seeds: int) -> dict:

@@ -9,10 +9,13 @@ probability that the answer is in every band, and whether it truly is (noise-fre
 measures at the answer). The probability is calibrated when answers reported at
 >= 0.9 are truly in band at least 85 % of the time.
 
-GrainLearning and ACCES are not run here: they need bench/.venv-peers (see
-bench/README.md, "Calibration efficiency"), which calibration_efficiency.py drives.
+With ``--peers`` GrainLearning and ACCES run too, at the same budget and scatter, in
+their own environment (bench/.venv-peers, set up as bench/README.md's "Calibration
+efficiency" says) through bench/peers_runner.py. They report no region and no
+probability; their answers are scored by distance and by whether they are truly in band.
 
     .venv/bin/python bench/noise.py                      # ~10-20 min on 2 processes
+    .venv/bin/python bench/noise.py --peers --scatter 0 1   # with GrainLearning and ACCES
     .venv/bin/python bench/noise.py --chart-only         # redraw from the JSON
     .venv/bin/python bench/noise.py --problems crossing --scatter 1 --seeds 0 1
 
@@ -28,6 +31,7 @@ import itertools
 import json
 import os
 import statistics
+import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -44,6 +48,14 @@ SEEDS = (0, 1, 2, 3, 4)
 BUDGET = 30
 LEVELS = {"sliding_friction": 6, "rolling_friction": 5}  # 30 runs, as GSMC's budget
 METHODS = ("gsmc", "factorial")
+PEERS = ("grainlearning", "acces")
+PEERS_PYTHON = HERE / ".venv-peers" / "bin" / "python"
+COLORS = {
+    "gsmc": "tab:blue",
+    "factorial": "tab:gray",
+    "grainlearning": "tab:green",
+    "acces": "tab:red",
+}
 CONFIDENT = 0.9
 
 
@@ -86,6 +98,44 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
     }
 
 
+def peer_cases(method: str, names: list[str], scatter: float, seeds: list[int]) -> list[dict]:
+    """One peer on ``names`` at one scatter, in its own environment, scored as demcal's
+    cases are (it reports no region and no probability: those fields are None)."""
+    cmd = [str(PEERS_PYTHON), str(HERE / "peers_runner.py"), method, "--problems", *names]
+    cmd += ["--seeds", *map(str, seeds), "--budget", str(BUDGET), "--scatter", str(scatter)]
+    done = subprocess.run(["nice", "-n", "10", *cmd], capture_output=True, text=True, check=False)
+    lines = done.stdout.strip().splitlines()
+    if done.returncode != 0 or not lines:
+        raise RuntimeError(f"{method} runner failed: {done.stderr.strip()[-600:]}")
+    out = []
+    for c in json.loads(lines[-1])["cases"]:
+        problem = problems.problem_named(c["problem"], scatter)
+        answer = c.get("answer")
+        points = c.get("points", [])
+        out.append(
+            {
+                "method": method,
+                "problem": c["problem"],
+                "scatter": scatter,
+                "seed": c["seed"],
+                "runs": len(points),
+                "failed": sum(1 for q in points if q["measures"] is None),
+                "answer": answer,
+                "distance": problems.unit_distance(answer, problems.TRUTH, problem.space)
+                if answer
+                else float("nan"),
+                "truth_in_region": None,
+                "probability": None,
+                "in_band": bool(answer) and problem.inside(problem.clean(answer)),
+                "verdict": "-",
+                "stop": c.get("stop", c.get("error", "")),
+                "wall_s": c["wall_s"],
+                "unique": problem.unique,
+            }
+        )
+    return out
+
+
 def run_all(args, log: Path) -> list[dict]:
     """Every case not yet in ``log`` (one JSON line a case, appended as each ends, so an
     interrupted run resumes); the scatter equal to the band and none come first."""
@@ -100,24 +150,36 @@ def run_all(args, log: Path) -> list[dict]:
         for method in METHODS
         if (method, name, scatter, seed) not in seen
     ]
+    peer_jobs = []
+    for method in PEERS if args.peers else ():
+        for scatter in order:
+            names = [
+                n
+                for n in args.problems
+                if any((method, n, scatter, seed) not in seen for seed in args.seeds)
+            ]
+            if names:
+                peer_jobs.append((method, names, scatter))
     out = list(done)
     with (
         ProcessPoolExecutor(args.jobs, initializer=os.nice, initargs=(10,)) as pool,
         log.open("a") as sink,
     ):
         futures = [pool.submit(case, *job) for job in jobs]
+        futures += [pool.submit(peer_cases, m, n, s, args.seeds) for m, n, s in peer_jobs]
         for k, future in enumerate(futures):
-            out.append(future.result())
-            c = out[-1]
-            sink.write(json.dumps(c) + "\n")
-            sink.flush()
-            print(
-                f"  [{k + 1}/{len(jobs)}] {c['problem']} x{c['scatter']:g} seed {c['seed']} "
-                f"{c['method']}: d={c['distance']:.3f} P={c['probability']:.2f} "
-                f"in_band={c['in_band']} runs={c['runs']}",
-                file=sys.stderr,
-                flush=True,
-            )
+            for c in future.result() if k >= len(jobs) else [future.result()]:
+                out.append(c)
+                sink.write(json.dumps(c) + "\n")
+                sink.flush()
+                p = "-" if c["probability"] is None else f"{c['probability']:.2f}"
+                print(
+                    f"  [{k + 1}/{len(futures)}] {c['problem']} x{c['scatter']:g} seed "
+                    f"{c['seed']} {c['method']}: d={c['distance']:.3f} P={p} "
+                    f"in_band={c['in_band']} runs={c['runs']}",
+                    file=sys.stderr,
+                    flush=True,
+                )
     return out
 
 
@@ -137,11 +199,11 @@ def summarise(cases: list[dict]) -> list[dict]:
                 "seeds": len(mine),
                 "distance": statistics.median(d),
                 "distance_max": max(d),
-                "truth_in_region": sum(c["truth_in_region"] for c in mine),
+                "truth_in_region": _count(c["truth_in_region"] for c in mine),
                 "in_band": sum(c["in_band"] for c in mine),
                 "runs": statistics.median(c["runs"] for c in mine),
                 "runs_max": max(c["runs"] for c in mine),
-                "probability": statistics.median(c["probability"] for c in mine),
+                "probability": _median(c["probability"] for c in mine),
                 "verdicts": ", ".join(
                     f"{v} x{[c['verdict'] for c in mine].count(v)}"
                     for v in dict.fromkeys(c["verdict"] for c in mine)
@@ -152,6 +214,16 @@ def summarise(cases: list[dict]) -> list[dict]:
     return rows
 
 
+def _count(flags) -> int | None:
+    flags = [f for f in flags if f is not None]
+    return sum(flags) if flags else None
+
+
+def _median(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
 def reliability(cases: list[dict], method: str | None = None) -> list[tuple[str, int, float]]:
     """(probability bin, answers, share truly in band) over the cases."""
     bins = [(0.0, 0.5), (0.5, 0.9), (0.9, 1.01)]
@@ -160,7 +232,9 @@ def reliability(cases: list[dict], method: str | None = None) -> list[tuple[str,
         chosen = [
             c
             for c in cases
-            if low <= c["probability"] < high and (method is None or c["method"] == method)
+            if c["probability"] is not None
+            and low <= c["probability"] < high
+            and (method is None or c["method"] == method)
         ]
         share = sum(c["in_band"] for c in chosen) / len(chosen) if chosen else float("nan")
         out.append((f"{low:.1f}-{min(high, 1.0):.1f}", len(chosen), share))
@@ -189,10 +263,10 @@ def table(rows: list[dict]) -> str:
                 f"{r['scatter']:g}",
                 r["method"],
                 f"{r['distance']:.3f} [{r['distance_max']:.3f}]{note}",
-                f"{r['truth_in_region']}/{n}",
+                "-" if r["truth_in_region"] is None else f"{r['truth_in_region']}/{n}",
                 f"{r['in_band']}/{n}",
                 f"{r['runs']:g} [{r['runs_max']}]",
-                f"{r['probability']:.2f}",
+                "-" if r["probability"] is None else f"{r['probability']:.2f}",
                 r["verdicts"],
             )
         )
@@ -228,11 +302,11 @@ def goals(cases: list[dict]) -> list[str]:
                 f"seeds (runs {sorted(c['runs'] for c in at0)}): "
                 f"{'yes' if inband == len(at0) else 'NO'}"
             )
-    confident = [c for c in cases if c["probability"] >= CONFIDENT]
+    confident = [c for c in gsmc if c["probability"] >= CONFIDENT]
     if confident:
         share = sum(c["in_band"] for c in confident) / len(confident)
         lines.append(
-            f"calibration: {len(confident)} answers reported at P >= {CONFIDENT}, "
+            f"calibration (gsmc): {len(confident)} answers reported at P >= {CONFIDENT}, "
             f"{100 * share:.0f} % truly in band (>= 85 %): {'yes' if share >= 0.85 else 'NO'}"
         )
     return lines
@@ -268,13 +342,14 @@ def chart(cases: list[dict], path: Path) -> None:
 
     names = list(dict.fromkeys(c["problem"] for c in cases))
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
-    colors = {"gsmc": "tab:blue", "factorial": "tab:gray"}
+    colors = COLORS
+    methods = [m for m in (*METHODS, *PEERS) if any(c["method"] == m for c in cases)]
     markers = dict(zip(names, "osD^v", strict=False))
     ax = axes[0]
-    for k, method in enumerate(METHODS):
+    for k, method in enumerate(methods):
         for name in names:
             mine = [c for c in cases if c["method"] == method and c["problem"] == name]
-            x = np.array([c["scatter"] for c in mine]) + (k - 0.5) * 0.08
+            x = np.array([c["scatter"] for c in mine]) + (k - 1.5) * 0.06
             ax.scatter(
                 x,
                 [max(c["distance"], 1e-3) for c in mine],
@@ -293,16 +368,18 @@ def chart(cases: list[dict], path: Path) -> None:
     )
     ax.legend(fontsize=7, ncol=2)
     ax = axes[1]
-    for k, method in enumerate(METHODS):
+    for k, method in enumerate(methods):
         for name in names:
             mine = [c for c in cases if c["method"] == method and c["problem"] == name]
-            x = np.array([c["scatter"] for c in mine]) + (k - 0.5) * 0.08
+            x = np.array([c["scatter"] for c in mine]) + (k - 1.5) * 0.06
             ax.scatter(x, [c["runs"] for c in mine], color=colors[method], marker=markers[name])
     ax.set(xlabel="scatter / band half-width", ylabel="runs spent", title="runs spent")
     ax.axhline(12, color="black", ls=":", lw=0.8)
     ax = axes[2]
     for method in METHODS:
         mine = [c for c in cases if c["method"] == method]
+        if not mine:
+            continue
         p = np.array([c["probability"] for c in mine])
         hit = np.array([c["in_band"] for c in mine], dtype=float)
         edges = np.array([0.0, 0.25, 0.5, 0.75, 0.9, 1.0001])
@@ -329,6 +406,7 @@ def chart(cases: list[dict], path: Path) -> None:
     fig.suptitle(
         f"Calibration under scatter: {len(cases)} cases, problems {', '.join(names)}, "
         f"GSMC (budget {BUDGET}) vs factorial 6x5"
+        + (" and the peers at the same budget" if set(PEERS) & set(methods) else "")
     )
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -342,9 +420,12 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", nargs="+", type=int, default=list(SEEDS))
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--chart-only", action="store_true")
+    parser.add_argument("--peers", action="store_true", help="GrainLearning and ACCES too")
     parser.add_argument("--out", type=Path, default=HERE / "out")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.peers and not PEERS_PYTHON.is_file():
+        parser.error(f"--peers needs {PEERS_PYTHON} (bench/README.md, Calibration efficiency)")
     stem = args.out / "noise"
     if args.chart_only:
         cases = json.loads(stem.with_suffix(".json").read_text())["cases"]

@@ -208,15 +208,19 @@ def main(argv=None) -> int:
     parser.add_argument("--problems", nargs="+", default=list(problems.PROBLEMS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0])
     parser.add_argument("--budget", type=int, default=64)
+    parser.add_argument("--scatter", type=float, help="runs scattered by this x each band")
     args = parser.parse_args(argv)
+    if args.scatter is not None:
+        os.environ["BENCH_SCATTER"] = str(args.scatter)
     out = {"method": args.method, "version": versions(args.method), "cases": []}
     for name in args.problems:
         for seed in args.seeds:
             start = time.perf_counter()
-            case = {"problem": name, "seed": seed}
+            case = {"problem": name, "seed": seed, "scatter": args.scatter}
             try:
                 with contextlib.redirect_stdout(sys.stderr):
-                    case.update(DRIVERS[args.method](problems.PROBLEMS[name], seed, args.budget))
+                    problem = problems.problem_named(name, args.scatter)
+                    case.update(DRIVERS[args.method](problem, seed, args.budget))
             except Exception as exc:  # a peer that cannot be driven is a result to report
                 traceback.print_exc(file=sys.stderr)
                 case["error"] = f"{type(exc).__name__}: {exc}"

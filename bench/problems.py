@@ -17,7 +17,7 @@ import json
 import os
 import subprocess
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,7 @@ import numpy as np
 NAMES = ("sliding_friction", "rolling_friction")
 SPACE = {"sliding_friction": (0.1, 0.9), "rolling_friction": (0.0, 0.5)}
 TRUTH = {"sliding_friction": 0.62, "rolling_friction": 0.17}
-#: The box of the engine problem: that of workflows/gsmc_example.yaml, TRUTH inside.
+#: The box of the engine problem: that of bench/engine_problem.yaml, TRUTH inside.
 ENGINE_SPACE = {"sliding_friction": (0.3, 0.8), "rolling_friction": (0.05, 0.4)}
 
 #: measure -> (base, a, b, c); see the module docstring.
@@ -102,15 +102,31 @@ REPO = Path(__file__).resolve().parent.parent
 #: Where the engine problem's runs, ledger and targets live (git-ignored).
 ENGINE_DIR = Path(os.environ.get("BENCH_ENGINE_DIR", REPO / "bench" / "out" / "engine"))
 TARGETS_FILE = "targets.json"
+#: Engine seeds of the target runs (from here on) and of an answer's check runs; the
+#: seeds drawn for evaluations (``EngineProblem.evaluate_many``) lie above both.
+TARGET_SEED = 101
+CHECK_SEED = 201
+DRAWN_SEEDS = (1000, 1_000_000)
+#: Check runs of an answer (seeds CHECK_SEED on).
+CHECKS = 5
+
+
+def mean_of(runs: Sequence[Mapping[str, float] | None]) -> dict[str, float] | None:
+    """Each measure's mean over ``runs``; None when a run failed or there is none."""
+    if not runs or any(r is None for r in runs):
+        return None
+    return {m: float(np.mean([r[m] for r in runs])) for m in runs[0]}
 
 
 @dataclass(frozen=True)
 class EngineProblem(Problem):
-    """The real forward model: LIGGGHTS smoke decks of workflows/gsmc_example.yaml run
-    by demcal through bench/engine_forward.py in demcal's environment (so that the
-    peers' environment can call it too). The targets are what the decks gave at TRUTH
-    with other engine seeds (``engine_forward.py targets``); a failed or arched run is
-    None, as a failed run of the analytic problems."""
+    """The real forward model: the LIGGGHTS decks of bench/engine_problem.yaml run by
+    demcal through bench/engine_forward.py in demcal's environment (so that the peers'
+    environment can call it too). Each evaluation draws its engine seed from the
+    caller's ``rng`` (a fresh draw of the scatter, cached on a rerun of the benchmark);
+    the targets are the mean of the decks at TRUTH with seeds no evaluation draws
+    (``engine_forward.py targets``); a failed or arched run is None, as a failed run of
+    the analytic problems."""
 
     @property
     def targets(self) -> dict[str, float]:
@@ -120,12 +136,22 @@ class EngineProblem(Problem):
     def evaluate(self, params: Mapping[str, float], rng: np.random.Generator | None = None):
         return self.evaluate_many([params], rng)[0]
 
-    def evaluate_many(self, points, rng=None):
-        out = forward("evaluate", json.dumps([dict(p) for p in points]))
+    def evaluate_many(self, points, rng=None, seeds: Sequence[int] | None = None):
+        if seeds is None:
+            seeds = [1] * len(points) if rng is None else rng.integers(*DRAWN_SEEDS, len(points))
+        asked = [{**p, "seed": int(s)} for p, s in zip(points, seeds, strict=True)]
+        out = forward("evaluate", json.dumps(asked))
         return [None if v is None else {m: v[m] for m in self.errors} for v in out]
 
     def clean(self, params: Mapping[str, float]) -> dict[str, float] | None:
-        return self.evaluate(params)
+        """The mean of CHECKS runs at ``params`` with the check seeds (None when fewer
+        than all of them complete): the engine's noise-free measures, to its scatter
+        over sqrt(CHECKS)."""
+        return mean_of(self.check_runs(params))
+
+    def check_runs(self, params: Mapping[str, float]) -> list[dict[str, float] | None]:
+        seeds = [CHECK_SEED + k for k in range(CHECKS)]
+        return self.evaluate_many([dict(params)] * CHECKS, seeds=seeds)
 
     def fails(self, params: Mapping[str, float]) -> bool:
         return False  # known only by running it
@@ -180,17 +206,21 @@ PROBLEMS = {
         ),
         EngineProblem(
             "engine",
-            {
-                "aor_deg": 1.5,
-                "aor_lower_deg": 2.0,
-                "shear_angle_upper_deg": 2.5,
-                "mass_flow_rate_kg_s": 0.02,
-            },
-            "LIGGGHTS: lifting cylinder + draw-down, four measures",
+            {"dynamic_aor_deg": 1.5, "aor_lower_deg": 2.0, "shear_angle_upper_deg": 2.5},
+            "LIGGGHTS: rotating drum + periodic draw-down, three measures",
             space=dict(ENGINE_SPACE),
         ),
     )
 }
+
+
+def problem_named(name: str, scatter: float | None = None) -> Problem:
+    """The problem ``name``, its runs scattered by ``scatter`` x each band when given (the
+    peers' processes get it as BENCH_SCATTER from bench/noise.py)."""
+    problem = PROBLEMS[name]
+    return problem if scatter is None else replace(problem, noise=float(scatter))
+
+
 #: The problems a plain run of the benchmark uses (the engine one only with --engine).
 ANALYTIC = tuple(name for name, p in PROBLEMS.items() if not isinstance(p, EngineProblem))
 
