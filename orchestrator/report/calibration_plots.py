@@ -260,7 +260,9 @@ def _one_parameter(fig, axes, cal, result, u, bands, measures, units):
 
 
 def plot_convergence(calibrator: Calibrator, out_dir: str | Path) -> list[Path]:
-    """Best cumulative error so far and the in-band probability against the runs."""
+    """Best cumulative error so far against the runs, and, for a calibrator that asks in
+    rounds (GSMC), the in-band probability after each round; a one-shot design (factorial)
+    has no rounds, so it gets no panel for them rather than an empty one."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -279,7 +281,10 @@ def plot_convergence(calibrator: Calibrator, out_dir: str | Path) -> list[Path]:
         best.append(running)
     runs = np.arange(1, len(best) + 1)
     history = getattr(calibrator, "history", [])
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    if history:
+        fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
+    else:
+        fig, left = plt.subplots(1, 1, figsize=(6, 4))
     left.semilogy(runs, np.array(errors) + 1e-3, "o", color="grey", ms=4, label="each run")
     left.semilogy(runs, np.array(best) + 1e-3, "-", color="tab:red", lw=2, label="best so far")
     left.axhline(
@@ -311,7 +316,7 @@ def plot_convergence(calibrator: Calibrator, out_dir: str | Path) -> list[Path]:
             color="tab:blue",
         )
         twin.set_ylabel("expected improvement of the next batch", color="tab:blue")
-    right.set(xlabel="runs", title="surrogate after each round")
+        right.set(xlabel="runs", title="surrogate after each round")
     fig.tight_layout()
     return save_figure(fig, out_dir, "convergence")
 

@@ -26,3 +26,58 @@ def test_three_parameters_give_one_figure_per_pair(tmp_path):
     names = {p.name for p in plot_calibration(cal, result, tmp_path)}
     assert "calibration_sliding_friction_restitution.png" in names
     assert len(names) == 6
+
+
+def _drawn_figures(monkeypatch):
+    """Every figure the plotting functions save, with its file stem, kept open to inspect."""
+    from orchestrator.report import calibration_plots
+
+    figures = {}
+
+    def keep(fig, out_dir, stem):
+        figures[stem] = fig
+        return []
+
+    monkeypatch.setattr(calibration_plots, "save_figure", keep)
+    return figures
+
+
+def _empty_panels(fig) -> list[str]:
+    """Titles of the visible axes that draw nothing (no line, patch, collection or image)."""
+    return [
+        ax.get_title() or "untitled"
+        for ax in fig.axes
+        if ax.get_visible() and not (ax.lines or ax.collections or ax.patches or ax.images)
+    ]
+
+
+def test_a_factorial_calibration_draws_no_empty_panel(tmp_path, monkeypatch):
+    """A factorial asks once: its convergence figure has no "surrogate after each round"
+    panel (it would be empty), and no figure has a visible axes without content."""
+    from orchestrator.report.calibration_plots import calibration_figures
+
+    targets = {"aor_deg": Target(value=angle(TRUTH), error=0.7)}
+    cal = Factorial(SPACE, targets, levels=4)
+    result = drive(cal, fails=lambda p: p["sliding_friction"] > 0.85)
+    figures = _drawn_figures(monkeypatch)
+    calibration_figures(cal, result, tmp_path, units={})
+    assert sorted(figures) == ["calibration", "convergence"]
+    convergence = figures["convergence"]
+    assert [ax.get_title() for ax in convergence.axes] == ["convergence (dotted: failed runs)"]
+    for stem, fig in figures.items():
+        assert _empty_panels(fig) == [], stem
+
+
+def test_a_gsmc_calibration_keeps_its_rounds_panel(tmp_path, monkeypatch):
+    from orchestrator.calibrate.gsmc import GSMC
+    from orchestrator.report.calibration_plots import plot_convergence
+
+    targets = {"aor_deg": Target(value=angle(TRUTH), error=0.7)}
+    cal = GSMC(SPACE, targets, budget=10, batch=2, initial=8)
+    drive(cal)
+    assert cal.history
+    figures = _drawn_figures(monkeypatch)
+    plot_convergence(cal, tmp_path)
+    titles = [ax.get_title() for ax in figures["convergence"].axes]
+    assert "surrogate after each round" in titles
+    assert _empty_panels(figures["convergence"]) == []
