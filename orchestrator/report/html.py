@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import json
 from collections import Counter
+from dataclasses import asdict
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ from orchestrator.layout import (
     WORKFLOW_COPY,
     ledger_path,
 )
+from orchestrator.report.run_warnings import folder_warnings
 from orchestrator.sweep.ledger import Ledger
 from orchestrator.workflow.replicates import DEFAULT_CONFIDENCE, band
 
@@ -73,6 +75,7 @@ def write_report(out_dir: str | Path) -> list[Path]:
                 "method": s["method"],
                 "verdict": s["verdict"],
                 "values": s["values"],
+                "warnings": {w["kind"]: w["runs"] for w in s["warnings"]},
             }
             for s in sections
         ],
@@ -131,6 +134,7 @@ def _stage_section(stage: dict[str, Any]) -> dict[str, Any]:
         "checks": checks,
         "density_runs": solution["runs"] if solution else [],
         "figures": figures,
+        "warnings": [asdict(w) for w in folder_warnings(directory)],
         "dir": str(directory),
     }
 
@@ -229,6 +233,10 @@ def _markdown(summary: dict) -> str:
     for s in summary["stages"]:
         values = ", ".join(f"{k}={v:.4g}" for k, v in s["values"].items()) or "-"
         lines.append(f"| {s['name']} | {s['method']} | {s['verdict']} | {values} |")
+    for s in summary["stages"]:
+        if s["warnings"]:
+            counts = ", ".join(f"{k} in {n} runs" for k, n in s["warnings"].items())
+            lines += ["", f"Warnings of {s['name']}: {counts}"]
     lines += ["", "Final parameters:", ""]
     for name, value in summary["final_parameters"].items():
         extent = summary["uncertainty"].get(name)

@@ -113,3 +113,87 @@ def test_the_report_lists_each_replicate_target_with_its_band(tmp_path, monkeypa
         "0.2",
     ]
     assert "26.4, 25.1, 27, 25.9, 26.6" in cells[10]
+
+
+def _ledger_with_warnings(folder, runs):
+    """A ledger in ``folder`` whose runs (``(status, [warning, ...])``) left a result.json
+    with those warnings, as the run pipeline writes them."""
+    from orchestrator.layout import RUN_RESULT_NAME, run_dir
+    from orchestrator.sweep.ledger import Finished, Ledger, NewRun
+
+    with Ledger.of(folder) as ledger:
+        for k, (status, warnings) in enumerate(runs):
+            run_id = f"run{k:02d}"
+            directory = run_dir(folder, run_id)
+            directory.mkdir(parents=True)
+            ledger.add([NewRun(run_id, "lifting_cylinder", "lc", {}, 10007, str(directory))])
+            ledger.start(run_id)
+            if status == "pending":
+                continue
+            ledger.finish(run_id, Finished(status, {}, None if status == "complete" else "x"))
+            result = {"run_id": run_id, "status": status, "warnings": warnings}
+            (directory / RUN_RESULT_NAME).write_text(json.dumps(result))
+
+
+def test_each_stage_lists_its_runs_warnings_counted_by_kind(staged_out):
+    """Warnings made by their real producers, in known numbers per run, are counted by
+    kind per stage: runs raising the kind and the sentences over all runs."""
+    from orchestrator.experiments.base import particles_across_warning
+    from orchestrator.experiments.rotating_drum import froude_warning
+    from orchestrator.measures.overlap import overlap_warning
+
+    overlap = overlap_warning(0.09)
+    across = particles_across_warning("diameter", 0.03, 0.005)
+    height = particles_across_warning("height", 0.02, 0.005)
+    settled = "not settled within fidelity.settle_max_time_s: heap"
+    froude = froude_warning(0.8)
+    _ledger_with_warnings(
+        staged_out / "stages" / "bulk_friction",
+        [
+            ("complete", [across, height, overlap]),
+            ("complete", [across, settled]),
+            ("failed", [across]),
+            ("complete", []),
+            ("pending", [overlap]),  # not finished: its warnings do not count
+        ],
+    )
+    _ledger_with_warnings(staged_out / "stages" / "validation", [("complete", [froude])])
+    html = write_report(staged_out)[0].read_text()
+    sections = dict(re.findall(r'<section id="(\w+)">(.*?)</section>', html, re.S))
+    rows = {
+        name: [
+            re.findall(r"<td>(.*?)</td>", row, re.S)[:3]
+            for row in re.findall(r'<tr class="warning">(.*?)</tr>', body, re.S)
+        ]
+        for name, body in sections.items()
+    }
+    assert rows["bulk_friction"] == [
+        ["particles_across", "3", "4"],
+        ["not_settled", "1", "1"],
+        ["overlap_too_large", "1", "1"],
+    ]
+    assert rows["validation"] == [["froude_regime", "1", "1"]]
+    assert rows["density"] == []
+    assert "raised no warnings" in sections["density"]
+    summary = json.loads((staged_out / "summary.json").read_text())
+    by_stage = {s["name"]: s["warnings"] for s in summary["stages"]}
+    assert by_stage["bulk_friction"] == {
+        "particles_across": 3,
+        "not_settled": 1,
+        "overlap_too_large": 1,
+    }
+
+
+def test_every_warning_the_code_raises_has_a_kind():
+    """The sentences of the warning producers are recognised, none falls to ``other``."""
+    from orchestrator.experiments.base import particles_across_warning
+    from orchestrator.experiments.rotating_drum import froude_warning
+    from orchestrator.measures.overlap import overlap_warning
+    from orchestrator.report.run_warnings import warning_kind
+
+    assert warning_kind(overlap_warning(0.2)) == "overlap_too_large"
+    assert warning_kind(particles_across_warning("width", 0.01, 0.004)) == "particles_across"
+    assert warning_kind(froude_warning(0.9)) == "froude_regime"
+    assert warning_kind("not settled within fidelity.settle_max_time_s: fill") == "not_settled"
+    assert warning_kind("no final.vtp for ParaView: no dump") == "no_paraview_output"
+    assert warning_kind("something new") == "other"
