@@ -50,6 +50,9 @@ class Experiment:
     Geometry: ClassVar[type[Geometry]]
     #: measure name -> unit
     measures: ClassVar[dict[str, str]]
+    #: Where the reference chapter treats the test (section, Table 1.2 row), for
+    #: ``demcal describe``.
+    chapter: ClassVar[str] = ""
     #: Whether the deck can model the depth (y) as periodic (``fidelity.periodic_depth``):
     #: only plane tests, whose measured faces are uniform along the depth, can.
     takes_periodic_depth: ClassVar[bool] = False

@@ -78,6 +78,7 @@ def rig(spec) -> BulkDensityRig:
 
 class BulkDensity(Experiment):
     kind = "bulk_density"
+    chapter = "§1.4.1 Bulk Density and Porosity, §1.5.3 Particle Density, Table 1.1"
     version = 1
     template = "bulk_density.in.j2"
     Geometry = BulkDensityGeometry

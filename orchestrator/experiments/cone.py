@@ -135,6 +135,7 @@ def cylinder_mesh(lay: ConeLayout, segments: int = 64) -> np.ndarray:
 
 class Cone(Experiment):
     kind = "cone"
+    chapter = "§1.6.2 Calibration Tests, Table 1.2: cone test (drained AoR)"
     version = 1
     template = "cone.in.j2"
     Geometry = ConeGeometry

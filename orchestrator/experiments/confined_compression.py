@@ -53,6 +53,7 @@ class ConfinedCompressionGeometry(Geometry):
 
 class ConfinedCompression(Experiment):
     kind = "confined_compression"
+    chapter = "§1.4.4 Bulk Stiffness, Table 1.2: confined uniaxial compression test"
     version = 1
     template = "confined_compression.in.j2"
     Geometry = ConfinedCompressionGeometry

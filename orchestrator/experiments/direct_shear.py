@@ -94,6 +94,7 @@ def cell_layout(spec) -> dict[str, float]:
 
 class DirectShear(Experiment):
     kind = "direct_shear"
+    chapter = "§1.5.6 Particle–Particle Sliding Friction, Table 1.2: direct shear tests"
     version = 1
     template = "direct_shear.in.j2"
     Geometry = DirectShearGeometry

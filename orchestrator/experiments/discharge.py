@@ -143,6 +143,7 @@ class DischargeOutputs:
 
 class Discharge(Experiment):
     kind = "discharge"
+    chapter = "§1.6.2 Calibration Tests, Table 1.2: discharge test (discharge time)"
     version = 1
     template = "discharge.in.j2"
     Geometry = DischargeGeometry

@@ -140,6 +140,10 @@ def layout(spec) -> DrawDownLayout:
 
 class DrawDown(Experiment):
     kind = "draw_down"
+    chapter = (
+        "§1.7.2 Solving for an Unambiguous Parameter Combination (Figure 1.5), "
+        "Table 1.2: draw down test"
+    )
     version = 1
     template = "draw_down.in.j2"
     Geometry = DrawDownGeometry

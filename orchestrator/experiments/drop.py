@@ -55,6 +55,7 @@ def hertz_contact_time(
 
 class DropTest(Experiment):
     kind = "drop_test"
+    chapter = "§1.5.4 Contact Damping, Table 1.2: drop and pendulum tests (restitution)"
     version = 1
     template = "drop_test.in.j2"
     Geometry = DropTestGeometry

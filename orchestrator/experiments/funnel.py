@@ -157,6 +157,7 @@ def funnel_mesh(lay: FunnelLayout, segments: int = 48) -> np.ndarray:
 
 class Funnel(Experiment):
     kind = "funnel"
+    chapter = "§1.6.2 Calibration Tests, Table 1.2: funnel test (poured AoR, discharge time)"
     version = 1
     template = "funnel.in.j2"
     Geometry = FunnelGeometry

@@ -31,7 +31,7 @@ SAMPLE_TILT_DEG = 0.05
 
 
 class InclinedWallGeometry(Geometry):
-    tilt_rate_deg_s: float = Field(5.0, gt=0, le=90, description="deg/s")
+    tilt_rate_deg_s: float = Field(5.0, gt=0, le=90, description="deg/s, tilting speed of the wall")
     start_tilt_deg: float = Field(0.0, ge=0, lt=89, description="deg, tilt when tilting starts")
     max_tilt_deg: float = Field(60.0, gt=0, le=89, description="deg, the run ends here at most")
     stop_diameters: float = Field(
@@ -51,6 +51,7 @@ class InclinedWallGeometry(Geometry):
 
 class InclinedWall(Experiment):
     kind = "inclined_wall"
+    chapter = "§1.5.7 Particle–Wall Sliding Friction, Table 1.2: inclined wall friction test"
     version = 1
     template = "inclined_wall.in.j2"
     Geometry = InclinedWallGeometry

@@ -41,7 +41,9 @@ class LiftingCylinderGeometry(Geometry):
         None, gt=0, description="m, inner diameter; default from particles and fill_aspect"
     )
     fill_aspect: float = Field(1.0, gt=0, le=4, description="settled fill height / diameter")
-    lift_speed: float = Field(0.025, gt=0, le=1.0, description="m/s")
+    lift_speed: float = Field(
+        0.025, gt=0, le=1.0, description="m/s, speed the cylinder is lifted at"
+    )
     lift_margin: float = Field(
         1.2, ge=1.0, le=3.0, description="lift distance / settled fill height"
     )
@@ -52,6 +54,7 @@ class LiftingCylinderGeometry(Geometry):
 
 class LiftingCylinder(Experiment):
     kind = "lifting_cylinder"
+    chapter = "§1.6.2 Calibration Tests, Table 1.2: lifting cylinder test (static AoR)"
     version = 1
     template = "lifting_cylinder.in.j2"
     Geometry = LiftingCylinderGeometry

@@ -36,7 +36,7 @@ class PenetrationGeometry(Geometry):
         4.0, ge=1.0, le=30.0, description="rod diameter / particle diameter"
     )
     cone_angle_deg: float = Field(60.0, ge=20.0, le=150.0, description="apex angle of the tip")
-    speed: float = Field(0.05, gt=0, le=1.0, description="m/s")
+    speed: float = Field(0.05, gt=0, le=1.0, description="m/s, speed the rod is pushed in at")
     depth_fraction: float = Field(0.6, gt=0, le=0.9, description="final tip depth / bed height")
     report_fractions: list[float] = Field(
         [0.25, 0.5, 0.75, 1.0], min_length=1, description="stated depths / final depth"
@@ -46,6 +46,7 @@ class PenetrationGeometry(Geometry):
 
 class Penetration(Experiment):
     kind = "penetration"
+    chapter = "§1.8 Outlook on the Calibration of Cohesive Materials, Table 1.2: penetration test"
     version = 1
     template = "penetration.in.j2"
     Geometry = PenetrationGeometry

@@ -102,6 +102,7 @@ def drum_dimensions(spec) -> DrumDimensions:
 
 class RotatingDrum(Experiment):
     kind = "rotating_drum"
+    chapter = "§1.6.2 Calibration Tests, Table 1.2: rotating drum test (dynamic AoR)"
     version = 1
     template = "rotating_drum.in.j2"
     Geometry = RotatingDrumGeometry

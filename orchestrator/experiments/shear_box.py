@@ -114,6 +114,7 @@ class ShearBoxOutputs:
 
 class ShearBox(Experiment):
     kind = "shear_box"
+    chapter = "§1.6.2 Calibration Tests, Table 1.2: shear box test (shear angle, remaining mass)"
     version = 1
     template = "shear_box.in.j2"
     Geometry = ShearBoxGeometry

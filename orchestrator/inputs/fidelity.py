@@ -53,9 +53,15 @@ class Fidelity(Strict):
     timestep_fraction: float = Field(0.2, gt=0, description="of the Rayleigh time")
     max_timestep_fraction: float = Field(0.35, gt=0, description="refused above this")
     settle_velocity: float = Field(0.005, gt=0, description="m/s, RMS translational")
-    settle_check_interval_s: float = Field(0.05, gt=0)
-    settle_max_time_s: float = Field(5.0, gt=0)
-    thermo_interval_s: float = Field(0.05, gt=0)
+    settle_check_interval_s: float = Field(
+        0.05, gt=0, description="s, simulated time between settle checks"
+    )
+    settle_max_time_s: float = Field(
+        5.0, gt=0, description="s, cap per settle phase; a run that hits it is not settled"
+    )
+    thermo_interval_s: float = Field(
+        0.05, gt=0, description="s, simulated time between thermo lines in the log"
+    )
     particle_scale: ParticleScale | None = None
     periodic_depth: bool = Field(
         False,
