@@ -22,6 +22,7 @@ from orchestrator.calibrate.loop import Calibration
 from orchestrator.calibrate.loop import analyse as analyse_ledger
 from orchestrator.calibrate.loop import calibrate as calibrate_once
 from orchestrator.calibrate.objective import compare
+from orchestrator.experiments.describe import ExperimentDescription, describe_experiment
 from orchestrator.fidelity.report import LadderReport, apply_recommendation
 from orchestrator.fidelity.run import run_ladder
 from orchestrator.inputs.paths import inside, output_directory
@@ -40,6 +41,7 @@ from orchestrator.sweep.launcher import Progress, SweepReport, repair_ledger, ru
 from orchestrator.sweep.repair import Rebuilt
 from orchestrator.sweep.results import render_results, results_frame, sweep_status
 from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.scaffold import NewWorkflow, write_scaffold
 from orchestrator.workflow.schema import Workflow
 
 OnProgress = Callable[[Progress], None]
@@ -266,3 +268,24 @@ def tell(
 def state_result(source, overrides: list[str] | None, state: Path) -> Result:
     """The calibration result of everything told into ``state``."""
     return statefile.state_result(source, overrides, state)
+
+
+def new_workflow(
+    material: str,
+    tests: list[str],
+    radius: float,
+    grade: str = "smoke",
+    out: Path | None = None,
+    *,
+    overwrite: bool = False,
+) -> NewWorkflow:
+    """A commented first workflow for ``material`` and ``tests`` (experiment kinds),
+    every geometry key with its default and meaning, targets left to fill in; checked by
+    loading it, written to ``out`` when given (``demcal new``)."""
+    return write_scaffold(material, tests, radius, grade, out, overwrite=overwrite)
+
+
+def describe(kind: str) -> ExperimentDescription:
+    """An experiment's geometry keys (default, unit, meaning), its measures with their
+    units and the chapter section it follows (``demcal describe``)."""
+    return describe_experiment(kind)

@@ -286,6 +286,31 @@ def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt
     return STOPPED if ladder.stopped else 0
 
 
+def new(material: str, tests: str, radius: float, grade: str, output, force: bool) -> int:
+    """Write a commented workflow for MATERIAL and the chosen tests (to fill in).
+
+    Every geometry key of each test is shown with its default and meaning; the targets
+    are placeholders. `demcal check` accepts the file as written.
+    """
+    from orchestrator import api
+
+    kinds = [t.strip() for t in tests.split(",") if t.strip()]
+    written = api.new_workflow(material, kinds, radius, grade, output, overwrite=force)
+    if written.path is None:
+        _out(written.text)
+    else:
+        _err(formatting.wrote(written.path))
+    return 0
+
+
+def describe(kind: str, fmt: str) -> int:
+    """What experiment KIND takes and measures: geometry keys, measures, chapter section."""
+    from orchestrator import api
+
+    _out(formatting.description(api.describe(kind), fmt))
+    return 0
+
+
 # --- the table ---------------------------------------------------------------------------
 
 #: name -> (the command, its arguments and options)
@@ -305,6 +330,8 @@ COMMANDS: dict[str, tuple[Callable[..., int], list]] = {
     "tell": (tell, options.TELL),
     "report": (report, options.REPORT),
     "fidelity": (fidelity, options.FIDELITY),
+    "new": (new, options.NEW),
+    "describe": (describe, options.DESCRIBE),
 }
 
 for _name, (_command, _params) in COMMANDS.items():

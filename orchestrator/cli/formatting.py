@@ -19,6 +19,7 @@ from orchestrator.layout import CALIBRATION_DIR
 if TYPE_CHECKING:
     from orchestrator.calibrate.density import DensitySolution
     from orchestrator.calibrate.loop import Calibration
+    from orchestrator.experiments.describe import ExperimentDescription
     from orchestrator.fidelity.report import LadderReport
     from orchestrator.run.pipeline import RunResult
     from orchestrator.stages import StagedCalibration
@@ -211,4 +212,28 @@ def staged(result: StagedCalibration, fmt: str) -> str:
     if data["message"]:
         lines.append(f"stopped: {data['message']}")
     lines.append(f"report: demcal report {data['out_dir']}")
+    return "\n".join(lines) + "\n"
+
+
+def description(d: ExperimentDescription, fmt: str) -> str:
+    """``demcal describe``: the experiment's summary, chapter section, geometry keys and
+    measures, as text or JSON."""
+    if fmt == "json":
+        from dataclasses import asdict
+
+        return to_json(asdict(d))
+    rows = [
+        (k.name, "derived" if k.default is None else number(k.default), k.unit or "-", k.meaning)
+        for k in d.geometry
+    ]
+    widths = [max(len(r[i]) for r in [("key", "default", "unit", ""), *rows]) for i in range(3)]
+    lines = [f"{d.kind}: {d.summary}", f"chapter: {d.chapter}", "", "geometry:"]
+    for row in [("key", "default", "unit", "meaning"), *rows]:
+        cells = [c.ljust(w) for c, w in zip(row[:3], widths, strict=True)]
+        lines.append("  " + "  ".join([*cells, row[3]]))
+    lines += ["", "measures:"]
+    width = max(len(m) for m in d.measures)
+    lines += [f"  {m.ljust(width)}  {u}" for m, u in d.measures.items()]
+    if d.takes_periodic_depth:
+        lines += ["", "fidelity.periodic_depth: true is allowed (a periodic slice of the rig)"]
     return "\n".join(lines) + "\n"

@@ -123,3 +123,23 @@ FIDELITY = [
     ),
     FORMAT,
 ]
+NEW = [
+    click.argument("material"),
+    click.option(
+        "--tests",
+        required=True,
+        metavar="KIND,KIND",
+        help="Experiment kinds, comma-separated (demcal describe KIND explains one).",
+    ),
+    click.option("--radius", type=float, required=True, help="Particle radius in m."),
+    click.option(
+        "--grade",
+        type=click.Choice(["smoke", "calibration"]),
+        default="smoke",
+        show_default=True,
+        help="smoke: the CI decks' reduced rigs; calibration: the experiments' defaults.",
+    ),
+    click.option("-o", "--output", type=_file, help="Write here (default: stdout)."),
+    click.option("--force", is_flag=True, help="Overwrite an existing --output file."),
+]
+DESCRIBE = [click.argument("kind"), FORMAT]
