@@ -49,6 +49,11 @@ OnProgress = Callable[[Progress], None]
 log = logging.getLogger(__name__)
 
 
+def load(source, overrides: list[str] | None = None) -> Workflow:
+    """The validated workflow of a YAML file or mapping, ``--set`` overrides applied."""
+    return load_workflow(source, overrides)
+
+
 def output_folder(source, overrides: list[str] | None = None, out: Path | None = None) -> Path:
     """The resolved folder a command writes to (``out``, else the workflow's
     ``output.dir``), refused inside a system folder; checked before anything is written."""
