@@ -187,3 +187,38 @@ def test_a_sweep_worker_writes_the_series_only_with_keep_dumps_all(data_dir, tmp
     sets = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
     assert [float(s.get("timestep")) for s in sets] == pytest.approx([0.01, 0.02])
     assert all(f.is_file() for f in files)
+
+
+def test_real_clump_output_carries_each_sphere_body_id_into_the_vtp(data_dir, tmp_path):
+    """tri_pyramid_200.dump is LIGGGHTS 3.8.0's final frame of workflows/tri_pyramid_smoke
+    (200 clumps of 3 spheres, r = 2.5 mm, overlap 0.5): every body id holds 3 spheres,
+    pairwise 2 r (1 - overlap) apart as the clump template says (rigid bodies), and the
+    vtp's clump_id array is the dumped id_multisphere column."""
+    from orchestrator.workflow.load import load_workflow
+    from tests.conftest import REPO
+
+    material = load_workflow(REPO / "workflows" / "tri_pyramid_smoke.yaml").material
+    dump = data_dir / "tri_pyramid_200.dump"
+    frame = read_dump(dump)
+    bodies, counts = np.unique(frame.clump_ids, return_counts=True)
+    assert len(bodies) == 200 and set(counts) == {3}
+    spacing = 2 * material.radius * (1 - material.overlap)
+    for body in bodies:
+        p = frame.positions[frame.clump_ids == body]
+        gaps = [np.linalg.norm(p[i] - p[j]) for i, j in ((0, 1), (0, 2), (1, 2))]
+        assert_allclose(gaps, spacing, rtol=1e-4)
+    _, _, arrays = read_back(write_vtp(frame, tmp_path / "final.vtp"))
+    assert_array_equal(arrays["clump_id"], dump_columns(dump)["id_multisphere"].astype(int))
+
+
+def test_clump_decks_dump_the_body_id_and_sphere_decks_do_not():
+    from orchestrator.run.deck import render_text
+    from orchestrator.run.runspec import build_specs
+    from orchestrator.workflow.load import load_workflow
+    from tests.conftest import REPO
+
+    for name, clumps in (("tri_pyramid_smoke", True), ("lifting_cylinder_smoke", False)):
+        (spec,) = build_specs(load_workflow(REPO / "workflows" / f"{name}.yaml"))
+        text = render_text(spec)[0]
+        final = next(line for line in text.splitlines() if f"custom {FINAL_DUMP}" in line)
+        assert final.endswith(" id_multisphere") == clumps, name
