@@ -160,3 +160,41 @@ def test_every_warning_the_code_raises_has_a_kind():
     assert warning_kind("not settled within fidelity.settle_max_time_s: fill") == "not_settled"
     assert warning_kind("no final.vtp for ParaView: no dump") == "no_paraview_output"
     assert warning_kind("something new") == "other"
+
+
+def test_a_calibration_report_counts_the_warnings_its_runs_recorded(tmp_path):
+    """End to end through the run pipeline (fake engine): every run of a 150-particle
+    lifting cylinder is below 10 diameters across, and the report says so once, with
+    the number of runs, in the calibration's section."""
+    from orchestrator import api
+    from tests.fake_engine import calls, fake_engine
+    from tests.sweep_workflow import write_workflow
+
+    engine = fake_engine(tmp_path / "engine")
+    workflow = write_workflow(
+        tmp_path,
+        "calibrate.yaml",
+        engine={"executable": str(engine), "timeout_s": 20},
+        parameters={"rolling_friction": {"low": 0.1, "high": 0.4}},
+        experiments=[
+            {
+                "kind": "lifting_cylinder",
+                "geometry": {"particles": 150},
+                "targets": {"aor_deg": {"value": 27.0, "error": 1.0}},
+            }
+        ],
+        calibration={"method": "factorial", "levels": 3},
+        design=None,
+    )
+    out = tmp_path / "out"
+    api.calibrate(workflow, out=out, workers=2)
+    runs = len(calls(engine))
+    assert runs == 3
+    html = api.report(out)[0].read_text()
+    section = re.search(r'<section id="calibration">(.*?)</section>', html, re.S).group(1)
+    rows = [
+        re.findall(r"<td>(.*?)</td>", row, re.S)
+        for row in re.findall(r'<tr class="warning">(.*?)</tr>', section, re.S)
+    ]
+    assert [r[:3] for r in rows] == [["particles_across", str(runs), str(runs)]]
+    assert "geometry.diameter" in rows[0][4]
