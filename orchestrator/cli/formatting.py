@@ -227,7 +227,14 @@ def description(d: ExperimentDescription, fmt: str) -> str:
         for k in d.geometry
     ]
     widths = [max(len(r[i]) for r in [("key", "default", "unit", ""), *rows]) for i in range(3)]
-    lines = [f"{d.kind}: {d.summary}", f"chapter: {d.chapter}", "", "geometry:"]
+    import textwrap
+
+    lines = [f"{d.kind}: {d.summary}", f"chapter: {d.chapter}", ""]
+    for paragraph in d.details.split("\n\n") if d.details else []:
+        for item in paragraph.splitlines():
+            lines += textwrap.wrap(item, 88, subsequent_indent="  " if item[:2] == "- " else "")
+        lines.append("")
+    lines.append("geometry:")
     for row in [("key", "default", "unit", "meaning"), *rows]:
         cells = [c.ljust(w) for c, w in zip(row[:3], widths, strict=True)]
         lines.append("  " + "  ".join([*cells, row[3]]))

@@ -32,6 +32,7 @@ class GeometryKey:
 class ExperimentDescription:
     kind: str
     summary: str  # the first paragraph of the experiment's module docstring
+    details: str  # the paragraphs after it: what the deck does and why
     chapter: str
     geometry: list[GeometryKey]
     measures: dict[str, str]  # measure -> unit, the experiment's own and the generic ones
@@ -62,13 +63,27 @@ def geometry_keys(kind: str) -> list[GeometryKey]:
     return keys
 
 
+def _paragraph(text: str) -> str:
+    """A docstring paragraph on one line, or one line per ``- `` item of a list."""
+    items: list[str] = []
+    for line in text.splitlines():
+        line = line.strip()
+        if line.startswith("- ") or not items:
+            items.append(line)
+        else:
+            items[-1] += " " + line
+    return "\n".join(items)
+
+
 def describe_experiment(kind: str) -> ExperimentDescription:
     experiment = get_experiment(kind)
     doc = sys.modules[type(experiment).__module__].__doc__ or ""
-    summary = " ".join(doc.strip().split("\n\n")[0].split())
+    paragraphs = [_paragraph(p) for p in doc.strip().split("\n\n") if p.strip()]
+    summary = paragraphs[0] if paragraphs else ""
     return ExperimentDescription(
         kind=kind,
         summary=summary,
+        details="\n\n".join(paragraphs[1:]),
         chapter=experiment.chapter,
         geometry=geometry_keys(kind),
         measures={**experiment.measures, **GENERIC_MEASURES},

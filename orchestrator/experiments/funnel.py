@@ -61,7 +61,9 @@ LOW_ANGLE_DEG = 20.0
 
 class FunnelGeometry(Geometry):
     particles: int = Field(3000, ge=100, description="particles inserted")
-    outlet_diameter: float | None = Field(None, gt=0, description="m, default 10 d")
+    outlet_diameter: float | None = Field(
+        None, gt=0, description="m, outlet diameter; default 10 d"
+    )
     half_angle_deg: float = Field(
         30.0, ge=5.0, le=60.0, description="deg, cone wall from the vertical"
     )
@@ -74,7 +76,9 @@ class FunnelGeometry(Geometry):
     floor_half_width: float | None = Field(
         None, gt=0, description="m, side walls from the axis; default 1.5 low-angle heap radii"
     )
-    sample_interval_s: float = Field(0.005, gt=0, le=0.1, description="s, mass series")
+    sample_interval_s: float = Field(
+        0.005, gt=0, le=0.1, description="s, between samples of the mass series"
+    )
 
 
 @dataclass(frozen=True)

@@ -23,11 +23,13 @@ from orchestrator.experiments import REGISTRY, get_experiment
 from orchestrator.experiments.describe import GeometryKey, describe_experiment
 from orchestrator.inputs.base import TOKEN_RULE, check_token
 from orchestrator.inputs.contact import Contact
+from orchestrator.inputs.engine import EngineConfig
 from orchestrator.inputs.fidelity import Fidelity
 from orchestrator.inputs.parameters import PARAMETERS
 from orchestrator.workflow.load import load_workflow
 
 GRADES = ("smoke", "calibration")
+ENGINE_DEFAULTS = EngineConfig()
 WORKFLOWS_DIR = Path(__file__).resolve().parents[2] / "workflows"
 
 #: Starting values of the material, to be replaced by the user's (only radius is asked).
@@ -158,7 +160,8 @@ def scaffold(material: str, tests: list[str], radius: float, grade: str = "smoke
         "# angles in degrees. Keys left at their default may be deleted.",
         "schema_version: 1",
         f"name: {material}",
-        "engine: {executable: liggghts, timeout_s: 600}",
+        f"engine: {{executable: {ENGINE_DEFAULTS.executable}, "
+        f"timeout_s: {ENGINE_DEFAULTS.timeout_s:g}}}",
         "material:",
         _line(2, "radius", radius, "m, particle radius (or size_distribution: [...])"),
     ]
