@@ -1,3 +1,5 @@
+import pytest
+
 from orchestrator.calibrate.factorial import Factorial
 from orchestrator.report.calibration_plots import plot_calibration
 from orchestrator.workflow.targets import Target
@@ -51,14 +53,21 @@ def _empty_panels(fig) -> list[str]:
     ]
 
 
-def test_a_factorial_calibration_draws_no_empty_panel(tmp_path, monkeypatch):
+@pytest.mark.parametrize("free", [["sliding_friction", "rolling_friction"], ["rolling_friction"]])
+def test_a_factorial_calibration_draws_no_empty_panel(tmp_path, monkeypatch, free):
     """A factorial asks once: its convergence figure has no "surrogate after each round"
-    panel (it would be empty), and no figure has a visible axes without content."""
+    panel (it would be empty), and no figure has a visible axes without content, with
+    two free parameters or one."""
     from orchestrator.report.calibration_plots import calibration_figures
 
     targets = {"aor_deg": Target(value=angle(TRUTH), error=0.7)}
-    cal = Factorial(SPACE, targets, levels=4)
-    result = drive(cal, fails=lambda p: p["sliding_friction"] > 0.85)
+    space = {name: SPACE[name] for name in free}
+    cal = Factorial(space, targets, levels=4)
+    result = drive(
+        cal,
+        measures={"aor_deg": lambda p: angle({**TRUTH, **p})},
+        fails=lambda p: p.get("sliding_friction", 0.5) > 0.85,
+    )
     figures = _drawn_figures(monkeypatch)
     calibration_figures(cal, result, tmp_path, units={})
     assert sorted(figures) == ["calibration", "convergence"]
