@@ -95,7 +95,11 @@ def report_with_figures(staged_out):
     return write_report(staged_out)[0], pngs
 
 
-def test_every_image_of_the_report_is_a_whole_embedded_png(report_with_figures):
+def test_the_report_renders_in_headless_chromium_with_every_image_loaded(
+    report_with_figures, tmp_path
+):
+    """Each img is a whole embedded PNG (offline, no file beside the report), and the
+    browser shows every one of them. One test, as the report's figures take seconds."""
     html_path, pngs = report_with_figures
     sources = re.findall(r'<img[^>]*\ssrc="([^"]*)"', html_path.read_text())
     assert len(sources) == len(pngs) == 2
@@ -103,12 +107,6 @@ def test_every_image_of_the_report_is_a_whole_embedded_png(report_with_figures):
         assert src.startswith("data:image/png;base64,"), src[:60]
         width, height = png_size(base64.b64decode(src.split(",", 1)[1], validate=True))
         assert width > 100 and height > 100
-
-
-def test_the_report_renders_in_headless_chromium_with_every_image_loaded(
-    report_with_figures, tmp_path
-):
-    html_path, pngs = report_with_figures
     view = browser_view(html_path, tmp_path / "profile")
     assert view == {"images": str(len(pngs)), "broken": "0", "probed": "yes"}
 
