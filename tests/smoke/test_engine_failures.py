@@ -1,9 +1,15 @@
 """Failures the engine hides behind exit 0 or garbled output are classified loudly."""
 
+import contextlib
+import os
+import threading
+from pathlib import Path
+
 import pytest
 
 from orchestrator.errors import SimulationError
 from orchestrator.inputs.engine import EngineConfig
+from orchestrator.io.enginelog import parse_log
 from orchestrator.run.engine import run_engine
 from orchestrator.run.pipeline import execute
 from orchestrator.run.runspec import build_specs
@@ -71,3 +77,104 @@ def test_two_mpi_ranks_run_the_same_scene(tmp_path):
     assert result.status == "complete", result.failure_reason
     assert result.measures["particles"] == 200
     assert "on 2 procs" in (tmp_path / "run" / "log.liggghts").read_text()
+
+
+#: A tiny granular scene: 1 cm box corner to corner 10 cm, spheres of 2.5 mm, Hertz.
+SCENE = """atom_style granular
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+region domain block -0.05 0.05 -0.05 0.05 0.0 0.1 units box
+create_box 1 domain
+neighbor 0.002 bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 5.0e6
+fix m2 all property/global poissonsRatio peratomtype 0.3
+fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 1.0e-5
+fix gravity all gravity 9.81 vector 0.0 0.0 -1.0
+fix floor all wall/gran model hertz tangential history primitive type 1 zplane 0.0
+fix pt all particletemplate/sphere 15485863 atom_type 1 density constant 2500 radius constant 0.0025
+fix pdd all particledistribution/discrete 32452843 1 pt 1.0
+fix integrate all nve/sphere
+thermo_style custom step atoms ke
+thermo 100
+"""
+
+
+def engine_run(tmp_path, deck_text: str, **config) -> SimulationError:
+    deck = tmp_path / "deck.in"
+    deck.write_text(deck_text)
+    with pytest.raises(SimulationError) as info:
+        run_engine(deck, EngineConfig(timeout_s=60, **config))
+    return info.value
+
+
+def test_an_insertion_region_too_small_for_its_count_is_underfilled_though_it_exits_0(tmp_path):
+    """A 2 cm cube holds some 60 spheres of 5 mm, not 400: LIGGGHTS warns and exits 0."""
+    deck = SCENE + (
+        "region fill block -0.01 0.01 -0.01 0.01 0.01 0.03 units box\n"
+        "fix fill all insert/pack seed 49979687 distributiontemplate pdd insert_every once"
+        " overlapcheck yes all_in yes particles_in_region 400 region fill\n"
+        "run 200\n"
+        'print "DEMCAL_DONE atoms=0 time=0"\n'
+    )
+    err = engine_run(tmp_path, deck)
+    assert err.kind == "underfilled"
+    assert err.returncode == 0
+    inserted = parse_log((tmp_path / "log.liggghts").read_text()).inserted
+    assert 0 < inserted < 400
+    assert f"only {inserted} particles were inserted" in err.reason
+
+
+def test_an_error_on_the_screen_only_after_the_log_is_closed_is_still_an_engine_error(tmp_path):
+    err = engine_run(tmp_path, "log none\nunits si\ndemcal_no_such_command 1\n")
+    assert err.kind == "engine_error"
+    assert err.reason.startswith("ERROR: Unknown command: demcal_no_such_command")
+    assert "ERROR" not in (tmp_path / "log.liggghts").read_text()
+    assert err.reason in (tmp_path / "engine.stdout").read_text()
+
+
+def test_a_one_rank_error_aborts_through_mpi_and_is_an_engine_error(tmp_path):
+    """``read_restart`` of a missing file is a one-process error: LIGGGHTS calls MPI_Abort,
+    which Open MPI reports on stderr; with the log closed the screen has the ERROR."""
+    err = engine_run(tmp_path, "log none\natom_style granular\nread_restart no.such.restart\n")
+    assert err.kind == "engine_error"
+    assert err.reason.startswith("ERROR on proc 0: Cannot open restart file no.such.restart")
+    assert "MPI_ABORT" in (tmp_path / "engine.stderr").read_text()
+    assert err.returncode != 0
+
+
+def test_an_engine_stopped_on_request_is_ended_and_reported_interrupted(tmp_path):
+    deck = SCENE + (
+        "region fill block -0.02 0.02 -0.02 0.02 0.01 0.05 units box\n"
+        "fix fill all insert/pack seed 49979687 distributiontemplate pdd insert_every once"
+        " overlapcheck yes all_in yes particles_in_region 50 region fill\n"
+        "run 100000000\n"
+    )
+    stop = threading.Event()
+    stop.set()  # before the first poll: the engine is ended at once, no clock in the test
+    deck_path = tmp_path / "deck.in"
+    deck_path.write_text(deck)
+    with pytest.raises(SimulationError) as info:
+        run_engine(deck_path, EngineConfig(timeout_s=60), stop=stop)
+    assert info.value.kind == "interrupted"
+    # ended, not left running in the folder (LIGGGHTS exits 0 on SIGTERM here)
+    assert "Loop time" not in (tmp_path / "log.liggghts").read_text()
+    assert engines_in(tmp_path) == []
+
+
+def engines_in(folder) -> list[int]:
+    """Processes whose working directory is ``folder`` (Linux /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            with contextlib.suppress(OSError):
+                if Path(os.readlink(entry / "cwd")) == folder.resolve():
+                    found.append(int(entry.name))
+    return found
