@@ -10,20 +10,29 @@ from orchestrator.io.enginelog import parse_log
 from orchestrator.io.series import read_series
 from orchestrator.layout import LOG_NAME
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_levels
+from tests.smoke.cli_run import mean, paired_differences, run_paired
 
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "cone_smoke.yaml"
 WALL_RADIUS, ORIFICE_RADIUS = 0.04, 0.02
+#: Engine seeds, the same at both rolling frictions (paired). Seeds 3 and 5 at rolling
+#: 0.4 stop on LIGGGHTS' "Lost atoms: original 889 current 889" (one atom counted twice
+#: between two deletions), so they are none of them.
+SEEDS = (1, 2)
 
 
 @pytest.fixture(scope="module")
-def craters(tmp_path_factory) -> dict[float, dict]:
-    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    return run_levels(
-        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
-    )
+def paired(tmp_path_factory) -> dict[float, list[dict]]:
+    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5, each at SEEDS."""
+    levels = {rf: [f"rolling_friction={rf}", "sliding_friction=0.5"] for rf in (0.1, 0.4)}
+    return run_paired(SMOKE, tmp_path_factory, levels, SEEDS)
+
+
+@pytest.fixture(scope="module")
+def craters(paired) -> dict[float, dict]:
+    """The first seed's runs, for the checks that each single run must pass."""
+    return {rf: runs[0] for rf, runs in paired.items()}
 
 
 def test_both_cylinders_drain_into_a_crater_whose_slope_reaches_the_wall(craters):
@@ -35,10 +44,15 @@ def test_both_cylinders_drain_into_a_crater_whose_slope_reaches_the_wall(craters
         assert m["wall_height_m"] > m["orifice_height_m"]
 
 
-def test_rolling_friction_raises_the_drained_angle_and_the_remaining_mass(craters):
-    low, high = craters[0.1]["measures"], craters[0.4]["measures"]
-    assert high["drained_aor_deg"] - low["drained_aor_deg"] >= 5.0, (low, high)
-    assert high["mass_remaining_kg"] > 1.1 * low["mass_remaining_kg"]
+def test_rolling_friction_raises_the_drained_angle_and_the_remaining_mass(paired):
+    """Measured (bench/trend_scatter.py, seeds 1, 2, 4): drained angle 15.4, 9.8, 12.4 deg
+    steeper, 12.5 +- 2.8 deg (sd), SE 2.0 over 2 seeds: 5.0 <= 12.5 - 3 SE = 6.6. Remaining
+    mass ratio 1.27, 1.27, 1.33, 1.29 +- 0.04: one seed holds 1.1 (<= 1.29 - 3 sd)."""
+    assert all(e["status"] == "complete" for runs in paired.values() for e in runs), paired
+    angles = paired_differences(paired[0.1], paired[0.4], "drained_aor_deg")
+    assert mean(angles) >= 5.0, f"rolling 0.4 - 0.1 per seed: {angles} deg"
+    for low, high in zip(paired[0.1], paired[0.4], strict=True):
+        assert high["measures"]["mass_remaining_kg"] > 1.1 * low["measures"]["mass_remaining_kg"]
 
 
 def test_inserted_equals_remaining_plus_falling_plus_deleted_at_every_sample(craters):

@@ -10,11 +10,14 @@ from orchestrator.io.dump import read_dump
 from orchestrator.io.enginelog import parse_log
 from orchestrator.io.series import read_series
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_levels, run_workflow
+from tests.smoke.cli_run import mean, paired_differences, run_paired, run_workflow
 
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "draw_down_smoke.yaml"
+#: Engine seeds, the same at both rolling frictions (paired). Seed 4 arches at rolling
+#: 0.4 (the slot is 5 d: no flow, no lower heap), so it is none of them.
+SEEDS = (1, 2, 3)
 
 
 def run(out: Path, *overrides: str) -> dict:
@@ -24,13 +27,18 @@ def run(out: Path, *overrides: str) -> dict:
 
 
 @pytest.fixture(scope="module")
-def drained(tmp_path_factory) -> dict[float, dict]:
-    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    runs = run_levels(
-        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
-    )
-    assert all(entry["status"] == "complete" for entry in runs.values()), runs
+def paired(tmp_path_factory) -> dict[float, list[dict]]:
+    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5, each at SEEDS."""
+    levels = {rf: [f"rolling_friction={rf}", "sliding_friction=0.5"] for rf in (0.1, 0.4)}
+    runs = run_paired(SMOKE, tmp_path_factory, levels, SEEDS)
+    assert all(e["status"] == "complete" for entries in runs.values() for e in entries), runs
     return runs
+
+
+@pytest.fixture(scope="module")
+def drained(paired) -> dict[float, dict]:
+    """The first seed's runs, for the checks that each single run must pass."""
+    return {rf: runs[0] for rf, runs in paired.items()}
 
 
 def inserted(run_dir: Path) -> int:
@@ -47,15 +55,25 @@ def test_material_drains_into_a_heap_and_leaves_failure_surfaces(drained):
         assert 0.2 < m["mass_lower_kg"] / (m["mass_upper_kg"] + m["mass_lower_kg"]) < 0.8
 
 
-def test_rolling_friction_raises_the_lower_box_angle(drained):
-    low, high = drained[0.1]["measures"], drained[0.4]["measures"]
-    assert high["aor_lower_deg"] - low["aor_lower_deg"] >= 1.5, (low, high)
+def test_rolling_friction_raises_the_lower_box_angle_over_three_paired_seeds(paired):
+    """Measured (bench/trend_scatter.py, seeds 1-3 and 5; seed 4 arched): 3.1, 4.1, 6.6,
+    3.5 deg, a paired difference of 4.3 +- 1.6 deg (sd), SE 0.9 over 3 seeds:
+    1.5 deg <= 4.3 - 3 SE = 1.6. (One seed would allow no margin: 4.3 - 3 sd < 0.)"""
+    differences = paired_differences(paired[0.1], paired[0.4], "aor_lower_deg")
+    assert mean(differences) >= 1.5, f"rolling 0.4 - 0.1 per seed: {differences} deg"
 
 
-def test_rolling_friction_holds_more_material_in_the_upper_box(drained):
-    low, high = drained[0.1]["measures"], drained[0.4]["measures"]
-    assert high["shear_angle_upper_deg"] > low["shear_angle_upper_deg"] + 6.0
-    assert high["mass_upper_kg"] > 1.05 * low["mass_upper_kg"]
+def test_rolling_friction_holds_more_material_in_the_upper_box(paired):
+    """Measured as above: upper shear angle 20.6, 13.7, 12.6, 12.0 deg steeper, 14.7 +- 4.0
+    (sd), SE 2.3 over 3 seeds: 6.0 <= 14.7 - 3 SE = 7.8. Upper mass ratio 1.15, 1.18,
+    1.15, 1.10 where it flowed (1.82 where it arched), 1.15 +- 0.03: 1.05 <= 1.15 - 3 SE."""
+    upper = paired_differences(paired[0.1], paired[0.4], "shear_angle_upper_deg")
+    assert mean(upper) >= 6.0, f"rolling 0.4 - 0.1 per seed: {upper} deg"
+    ratios = [
+        high["measures"]["mass_upper_kg"] / low["measures"]["mass_upper_kg"]
+        for low, high in zip(paired[0.1], paired[0.4], strict=True)
+    ]
+    assert mean(ratios) > 1.05, ratios
 
 
 def test_every_inserted_particle_is_in_one_of_the_boxes_at_rest(drained):

@@ -11,7 +11,7 @@ from orchestrator.io.enginelog import parse_log
 from orchestrator.io.series import read_series
 from orchestrator.layout import LOG_NAME
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_levels
+from tests.smoke.cli_run import mean, paired_differences, run_paired
 
 pytestmark = pytest.mark.engine
 
@@ -19,14 +19,21 @@ SMOKE = REPO / "workflows" / "funnel_smoke.yaml"
 PARTICLES = 1000
 OUTLET = 0.035
 DIAMETER = 0.005
+#: Engine seeds, the same at both rolling frictions (paired).
+SEEDS = (1, 2)
 
 
 @pytest.fixture(scope="module")
-def pours(tmp_path_factory) -> dict[float, dict]:
-    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    return run_levels(
-        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
-    )
+def paired(tmp_path_factory) -> dict[float, list[dict]]:
+    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5, each at SEEDS."""
+    levels = {rf: [f"rolling_friction={rf}", "sliding_friction=0.5"] for rf in (0.1, 0.4)}
+    return run_paired(SMOKE, tmp_path_factory, levels, SEEDS)
+
+
+@pytest.fixture(scope="module")
+def pours(paired) -> dict[float, dict]:
+    """The first seed's runs, for the checks that each single run must pass."""
+    return {rf: runs[0] for rf, runs in paired.items()}
 
 
 def test_both_funnels_empty_into_a_heap(pours):
@@ -38,9 +45,12 @@ def test_both_funnels_empty_into_a_heap(pours):
         assert 10.0 < m["aor_deg"] < 40.0
 
 
-def test_rolling_friction_raises_the_poured_angle_by_at_least_4_degrees(pours):
-    low, high = pours[0.1]["measures"]["aor_deg"], pours[0.4]["measures"]["aor_deg"]
-    assert high - low >= 4.0, f"rolling 0.1: {low:.1f} deg, rolling 0.4: {high:.1f} deg"
+def test_rolling_friction_raises_the_poured_angle_by_4_degrees_over_two_paired_seeds(paired):
+    """Measured (bench/trend_scatter.py, seeds 1-5): 10.6, 7.5, 11.6, 7.6, 7.2 deg, a paired
+    difference of 8.9 +- 2.1 deg (sd), SE 1.45 over 2 seeds: 4.0 deg <= 8.9 - 3 SE = 4.6.
+    (One seed would allow only 2.8 deg.)"""
+    differences = paired_differences(paired[0.1], paired[0.4], "aor_deg")
+    assert mean(differences) >= 4.0, f"rolling 0.4 - 0.1 per seed: {differences} deg"
 
 
 def test_every_inserted_particle_is_in_the_funnel_or_on_the_floor_throughout(pours):

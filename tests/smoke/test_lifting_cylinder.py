@@ -7,19 +7,26 @@ import pytest
 
 from orchestrator.io.dump import read_dump
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_levels
+from tests.smoke.cli_run import mean, paired_differences, run_paired
 
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "lifting_cylinder_smoke.yaml"
+#: Engine seeds, the same at both rolling frictions (paired).
+SEEDS = (1, 2, 3, 4, 5)
 
 
 @pytest.fixture(scope="module")
-def heaps(tmp_path_factory) -> dict[float, dict]:
-    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    return run_levels(
-        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
-    )
+def paired(tmp_path_factory) -> dict[float, list[dict]]:
+    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5, each at SEEDS."""
+    levels = {rf: [f"rolling_friction={rf}", "sliding_friction=0.5"] for rf in (0.1, 0.4)}
+    return run_paired(SMOKE, tmp_path_factory, levels, SEEDS)
+
+
+@pytest.fixture(scope="module")
+def heaps(paired) -> dict[float, dict]:
+    """The first seed's runs, for the checks that each single run must pass."""
+    return {rf: runs[0] for rf, runs in paired.items()}
 
 
 def test_both_runs_complete_with_a_heap_in_the_plausible_range(heaps):
@@ -29,9 +36,12 @@ def test_both_runs_complete_with_a_heap_in_the_plausible_range(heaps):
         assert 15.0 < entry["measures"]["aor_deg"] < 50.0
 
 
-def test_rolling_friction_raises_the_angle_by_at_least_4_degrees(heaps):
-    low, high = heaps[0.1]["measures"]["aor_deg"], heaps[0.4]["measures"]["aor_deg"]
-    assert high - low >= 4.0, f"rolling 0.1: {low:.1f} deg, rolling 0.4: {high:.1f} deg"
+def test_rolling_friction_raises_the_angle_by_3_degrees_over_five_paired_seeds(paired):
+    """Measured (bench/trend_scatter.py, seeds 1-5): 7.7, 5.2, 9.2, 4.8, 3.7 deg, a paired
+    difference of 6.1 +- 2.3 deg (sd), SE 1.0 over 5 seeds: 3.0 deg <= 6.1 - 3 SE. One seed
+    could not hold any margin (6.1 - 3 sd < 0); a vanished trend passes with P ~ 0.2 %."""
+    differences = paired_differences(paired[0.1], paired[0.4], "aor_deg")
+    assert mean(differences) >= 3.0, f"rolling 0.4 - 0.1 per seed: {differences} deg"
 
 
 def test_every_inserted_particle_is_in_the_final_frame_at_rest_on_the_floor(heaps):

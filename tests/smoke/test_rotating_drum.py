@@ -11,23 +11,32 @@ from orchestrator.io.enginelog import parse_log
 from orchestrator.io.series import read_series
 from orchestrator.layout import LOG_NAME
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_levels
+from tests.smoke.cli_run import mean, paired_differences, run_paired
 
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "rotating_drum_smoke.yaml"
 PARTICLES = 500
+#: Engine seeds, the same at both sliding frictions (paired).
+SEEDS = (1, 2, 3, 4)
 
 
 @pytest.fixture(scope="module")
-def drums(tmp_path_factory) -> dict[float, dict]:
-    """The smoke deck at sliding friction 0.2 and 0.7 (rolling friction 0.02), keeping the
-    measured frames (a run keeps only its final frame by default)."""
+def paired(tmp_path_factory) -> dict[float, list[dict]]:
+    """The smoke deck at sliding friction 0.2 and 0.7 (rolling friction 0.02), each at
+    SEEDS, keeping the measured frames (a run keeps only its final frame by default)."""
     data = yaml.safe_load(SMOKE.read_text())
     data["output"] = {"keep_dumps": "all"}
     workflow = tmp_path_factory.mktemp("workflow") / SMOKE.name
     workflow.write_text(yaml.safe_dump(data))
-    return run_levels(workflow, tmp_path_factory, "sliding_friction", (0.2, 0.7))
+    levels = {mu: [f"sliding_friction={mu}"] for mu in (0.2, 0.7)}
+    return run_paired(workflow, tmp_path_factory, levels, SEEDS)
+
+
+@pytest.fixture(scope="module")
+def drums(paired) -> dict[float, dict]:
+    """The first seed's runs, for the checks that each single run must pass."""
+    return {mu: runs[0] for mu, runs in paired.items()}
 
 
 def test_both_runs_complete_in_the_rolling_regime_with_a_plausible_angle(drums):
@@ -39,9 +48,12 @@ def test_both_runs_complete_in_the_rolling_regime_with_a_plausible_angle(drums):
         assert 20.0 < measures["dynamic_aor_deg"] < 50.0
 
 
-def test_sliding_friction_raises_the_dynamic_angle_by_at_least_3_degrees(drums):
-    low, high = drums[0.2]["measures"], drums[0.7]["measures"]
-    assert high["dynamic_aor_deg"] - low["dynamic_aor_deg"] >= 3.0, (low, high)
+def test_sliding_friction_raises_the_dynamic_angle_over_four_paired_seeds(paired):
+    """Measured (bench/trend_scatter.py, seeds 1-5): 9.7, 4.9, 7.5, 3.8, 5.5 deg, a paired
+    difference of 6.3 +- 2.3 deg (sd), SE 1.16 over 4 seeds: 2.5 <= 6.3 - 3 SE = 2.8.
+    (One seed would allow no margin: 6.3 - 3 sd < 0.)"""
+    differences = paired_differences(paired[0.2], paired[0.7], "dynamic_aor_deg")
+    assert mean(differences) >= 2.5, f"sliding 0.7 - 0.2 per seed: {differences} deg"
 
 
 def test_every_inserted_particle_stays_inside_the_closed_drum(drums):

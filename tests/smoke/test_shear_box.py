@@ -9,21 +9,28 @@ from orchestrator.io.dump import read_dump
 from orchestrator.io.enginelog import parse_log
 from orchestrator.io.series import read_series
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_levels
+from tests.smoke.cli_run import mean, paired_differences, run_paired
 
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "shear_box_smoke.yaml"
+#: Engine seeds, the same at both rolling frictions (paired).
+SEEDS = (1, 2, 3, 4, 5)
 
 
 @pytest.fixture(scope="module")
-def slumped(tmp_path_factory) -> dict[float, dict]:
-    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5."""
-    runs = run_levels(
-        SMOKE, tmp_path_factory, "rolling_friction", (0.1, 0.4), "sliding_friction=0.5"
-    )
-    assert all(entry["status"] == "complete" for entry in runs.values()), runs
+def paired(tmp_path_factory) -> dict[float, list[dict]]:
+    """The smoke deck at rolling friction 0.1 and 0.4, sliding friction 0.5, each at SEEDS."""
+    levels = {rf: [f"rolling_friction={rf}", "sliding_friction=0.5"] for rf in (0.1, 0.4)}
+    runs = run_paired(SMOKE, tmp_path_factory, levels, SEEDS)
+    assert all(e["status"] == "complete" for entries in runs.values() for e in entries), runs
     return runs
+
+
+@pytest.fixture(scope="module")
+def slumped(paired) -> dict[float, dict]:
+    """The first seed's runs, for the checks that each single run must pass."""
+    return {rf: runs[0] for rf, runs in paired.items()}
 
 
 def test_a_failure_surface_is_left_in_the_box(slumped):
@@ -34,10 +41,20 @@ def test_a_failure_surface_is_left_in_the_box(slumped):
         assert m["particles_deleted"] > 0
 
 
-def test_rolling_friction_raises_the_shear_angle_and_the_remaining_mass(slumped):
-    low, high = slumped[0.1]["measures"], slumped[0.4]["measures"]
-    assert high["shear_angle_deg"] - low["shear_angle_deg"] >= 3.0, (low, high)
-    assert high["mass_remaining_kg"] > 1.05 * low["mass_remaining_kg"]
+def test_rolling_friction_raises_the_shear_angle_over_five_paired_seeds(paired):
+    """Measured (bench/trend_scatter.py, seeds 1-5): 5.7, 10.0, 9.3, 4.0, 12.0 deg, a paired
+    difference of 8.2 +- 3.3 deg (sd), SE 1.5 over 5 seeds: 3.0 deg <= 8.2 - 3 SE = 3.8.
+    (One seed scatters 3.3 deg: no single-seed margin holds.)"""
+    differences = paired_differences(paired[0.1], paired[0.4], "shear_angle_deg")
+    assert mean(differences) >= 3.0, f"rolling 0.4 - 0.1 per seed: {differences} deg"
+
+
+def test_rolling_friction_keeps_more_mass_in_the_box_on_every_seed(paired):
+    """Measured ratios 1.24, 1.13, 1.22, 1.19, 1.26: 1.21 +- 0.05 (sd), so even one seed
+    holds 1.05 (<= 1.21 - 3 sd = 1.06); asserted on each of the five."""
+    for low, high in zip(paired[0.1], paired[0.4], strict=True):
+        ratio = high["measures"]["mass_remaining_kg"] / low["measures"]["mass_remaining_kg"]
+        assert ratio > 1.05, (low["measures"], high["measures"])
 
 
 def test_every_inserted_particle_is_in_the_box_falling_or_deleted(slumped):
