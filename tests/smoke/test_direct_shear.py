@@ -16,9 +16,13 @@ pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "direct_shear_smoke.yaml"
 #: label -> overrides; SJKR at 1e5 J/m3 (3e5 makes epsd2 spin up during the fill).
+#:
+#: No friction trend is asserted here: sliding friction 0.7 against 0.2 measured a paired
+#: difference of 12.1, 2.1, 2.6, 0.8, 23.7 deg in the internal friction angle on seeds 1-5
+#: (8.3 +- 9.7 deg, bench/trend_scatter.py direct_shear): holding even a 4 deg margin at
+#: 3 SE would take ~50 seeds a setting. The trend lives in that bench script.
 CASES = {
     "mu0.2": ["sliding_friction=0.2"],
-    "mu0.7": ["sliding_friction=0.7"],
     "mu0.2+sjkr": [
         "sliding_friction=0.2",
         "contact.cohesion_model=sjkr",
@@ -35,16 +39,14 @@ def boxes(tmp_path_factory) -> dict[str, dict]:
     }
 
 
-def test_friction_angle_rises_with_sliding_friction(boxes):
-    low = boxes["mu0.2"]["measures"]["internal_friction_angle_deg"]
-    high = boxes["mu0.7"]["measures"]["internal_friction_angle_deg"]
-    assert 15.0 < low < high - 4.0 < 60.0, f"mu 0.2: {low:.1f} deg, mu 0.7: {high:.1f} deg"
+def test_the_friction_angle_is_that_of_a_granular_bed(boxes):
+    angle = boxes["mu0.2"]["measures"]["internal_friction_angle_deg"]
+    assert 15.0 < angle < 60.0, f"mu 0.2: {angle:.1f} deg"
 
 
 def test_cohesion_is_small_without_a_cohesion_model(boxes):
-    for label in ("mu0.2", "mu0.7"):
-        m = boxes[label]["measures"]
-        assert abs(m["cohesion_pa"]) < 0.2 * np.mean(m["peak_shear_stress_pa"]), m
+    m = boxes["mu0.2"]["measures"]
+    assert abs(m["cohesion_pa"]) < 0.2 * np.mean(m["peak_shear_stress_pa"]), m
 
 
 def test_sjkr_raises_the_measured_cohesion(boxes):
