@@ -41,6 +41,9 @@ def test_the_bin_empties_down_to_its_dead_zones(discharged):
 
 
 def test_a_smaller_orifice_discharges_slower(discharged):
+    """One seed suffices. Measured (bench/trend_scatter.py, paired seeds 1-5), 6 d against
+    8 d: flow-rate ratio 0.45 +- 0.06 (sd), so 0.7 >= 0.45 + 3 sd = 0.62; discharge time
+    0.54 +- 0.14 s longer and remaining mass 0.025 +- 0.006 kg more, both above 0 + 3 sd."""
     wide, narrow = (discharged[d]["measures"] for d in ORIFICES)
     assert narrow["mass_flow_rate_kg_s"] < 0.7 * wide["mass_flow_rate_kg_s"], (wide, narrow)
     assert narrow["discharge_time_s"] > wide["discharge_time_s"]
