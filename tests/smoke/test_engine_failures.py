@@ -55,7 +55,9 @@ def test_a_time_step_above_the_rayleigh_time_fails_loudly_not_silently(tmp_path)
     (spec,) = build_specs(workflow)
     result = execute(spec, tmp_path / "run")
     assert result.status == "failed"
-    assert result.failure_kind in {"engine_error", "lost_atoms", "unstable"}
+    # raising the fraction's guard leaves the check's skin criterion: the engine stops
+    assert result.failure_kind == "engine_error"
+    assert "check/timestep/gran" in result.failure_reason
     assert not result.measures
 
 
@@ -130,6 +132,54 @@ def test_an_insertion_region_too_small_for_its_count_is_underfilled_though_it_ex
     inserted = parse_log((tmp_path / "log.liggghts").read_text()).inserted
     assert 0 < inserted < 400
     assert f"only {inserted} particles were inserted" in err.reason
+
+
+def test_particles_leaving_the_box_are_lost_atoms_with_the_lost_guard_raised(tmp_path):
+    """Twenty spheres shot sideways at 5 m/s leave the 10 cm box in ~600 steps; with
+    ``thermo_modify lost error`` (the decks' guard) the engine stops. (LIGGGHTS prints the
+    current count twice: "original 18 current 18".)"""
+    deck = SCENE + (
+        "thermo_modify lost error\n"
+        "region fill block -0.02 0.02 -0.02 0.02 0.01 0.05 units box\n"
+        "fix fill all insert/pack seed 49979687 distributiontemplate pdd vel constant 5.0 0.0 0.0"
+        " insert_every once overlapcheck yes all_in yes particles_in_region 20 region fill\n"
+        "run 3000\n"
+        'print "DEMCAL_DONE atoms=0 time=0"\n'
+    )
+    err = engine_run(tmp_path, deck)
+    assert err.kind == "lost_atoms"
+    assert err.reason.startswith("ERROR: Lost atoms")
+    summary = parse_log((tmp_path / "log.liggghts").read_text())
+    assert summary.inserted == 20 and not summary.has("DEMCAL_DONE")
+
+
+def test_a_speed_blow_up_is_unstable_though_the_engine_finishes(tmp_path):
+    """A hundred 5 mm spheres inserted without overlap check into a 1 cm cube fly apart at
+    tens of m/s; the speed check the templates write after each run (macros.j2
+    unstable_check, here with a 30 m/s bound) marks it, and the run is unstable even
+    though the deck reaches its end and exits 0."""
+    deck = SCENE.replace(
+        "thermo_style custom step atoms ke\n",
+        "variable speed2 atom vx*vx+vy*vy+vz*vz\n"
+        "compute max_speed2 all reduce max v_speed2\n"
+        "variable vmax equal sqrt((c_max_speed2>0)*c_max_speed2)\n"
+        "thermo_style custom step atoms ke v_vmax\n",
+    ) + (
+        "thermo_modify lost ignore\n"
+        "region fill block -0.005 0.005 -0.005 0.005 0.01 0.02 units box\n"
+        "fix fill all insert/pack seed 49979687 distributiontemplate pdd"
+        " insert_every once overlapcheck no particles_in_region 100 region fill\n"
+        "run 20\n"
+        'if "${vmax} > 30" then "print \'DEMCAL_UNSTABLE phase=fill vmax=${vmax} bound=30\'"'
+        ' "jump SELF demcal_abort"\n'
+        "label demcal_abort\n"
+        'print "DEMCAL_DONE atoms=100 time=0"\n'
+    )
+    err = engine_run(tmp_path, deck)
+    assert err.kind == "unstable"
+    assert err.reason.startswith("speed blow-up: phase=fill vmax=")
+    assert float(err.reason.split("vmax=")[1].split()[0]) > 30.0
+    assert err.returncode == 0
 
 
 def test_an_error_on_the_screen_only_after_the_log_is_closed_is_still_an_engine_error(tmp_path):
