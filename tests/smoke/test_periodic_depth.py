@@ -3,6 +3,12 @@
 The smoke workflows of the draw-down and the shear box with ``periodic_depth: true``:
 the same depth, no front and back walls, a periodic y boundary the plate, the door and
 the ledge span. Nothing may pass those meshes at the seam y = +-depth/2.
+
+That the walls steepen the draw-down's upper failure surfaces is not asserted here: the
+walled minus the periodic slab measured 4.5, 6.9, 4.4, 0.8, 2.8 deg on seeds 1-5
+(3.9 +- 2.3 deg, bench/trend_scatter.py periodic_depth), so a margin of 2 deg at 3 SE
+would take 14 paired draw-downs (some 8 minutes of engine time). It is a bench result
+(bench/slab.py, bench/trend_scatter.py), not a CI check.
 """
 
 from pathlib import Path
@@ -98,16 +104,3 @@ def test_shear_box_leaves_a_failure_surface(shear_box):
     assert 20.0 < m["shear_angle_deg"] < 65.0
     assert m["particles_remaining"] > 0
     assert m["particles_deleted"] > 0
-
-
-def test_draw_down_without_walls_shears_at_a_lower_angle_than_the_walled_slab(draw_down, tmp_path):
-    """Front and back wall friction steepens the upper failure surfaces. Measured with
-    bench/slab.py on this deck, seeds 1-3: walled 45.2, 47.6, 42.2 deg, periodic 40.7,
-    40.7, 37.8 deg (4.4-6.9 deg lower per seed). The lower ridge and the shear box
-    differ less than their seed spread, so they are not compared."""
-    walled = run("draw_down", tmp_path)["measures"]
-    periodic = draw_down["measures"]
-    assert walled["shear_angle_upper_deg"] - periodic["shear_angle_upper_deg"] >= 2.0, (
-        walled,
-        periodic,
-    )
