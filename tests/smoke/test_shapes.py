@@ -35,6 +35,8 @@ def heaps(tmp_path_factory) -> dict[str, dict]:
 
 
 def test_tri_pyramid_clumps_heap_steeper_than_spheres_without_rolling_friction(heaps):
+    """One seed suffices. Measured (bench/trend_scatter.py, paired seeds 1-5): clumps
+    13.2, 10.3, 14.4, 11.7, 10.9 deg steeper, 12.1 +- 1.7 deg (sd): 5 <= 12.1 - 3 sd = 7.1."""
     clumps, spheres = heaps["clumps"], heaps["spheres"]
     assert clumps["status"] == spheres["status"] == "complete", (clumps, spheres)
     assert clumps["measures"]["heap_formed"] is True
