@@ -11,20 +11,26 @@ from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
 from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
-from tests.smoke.cli_run import run_workflow
+from tests.smoke.cli_run import mean, run_paired
 
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "confined_compression_smoke.yaml"
 MODULI = (5.0e6, 2.0e7)
+#: Engine seeds, the same at both moduli (paired).
+SEEDS = (1, 2)
 
 
 @pytest.fixture(scope="module")
-def tests_by_modulus(tmp_path_factory) -> dict[float, dict]:
-    return {
-        e: run_workflow(SMOKE, tmp_path_factory.mktemp(f"E{e:g}"), f"youngs_modulus={e}")[0]
-        for e in MODULI
-    }
+def paired(tmp_path_factory) -> dict[float, list[dict]]:
+    levels = {e: [f"youngs_modulus={e}"] for e in MODULI}
+    return run_paired(SMOKE, tmp_path_factory, levels, SEEDS)
+
+
+@pytest.fixture(scope="module")
+def tests_by_modulus(paired) -> dict[float, dict]:
+    """The first seed's runs, for the checks that each single run must pass."""
+    return {e: runs[0] for e, runs in paired.items()}
 
 
 def test_the_piston_reaches_the_peak_stress_and_comes_back_unloaded(tests_by_modulus):
@@ -38,11 +44,18 @@ def test_the_piston_reaches_the_peak_stress_and_comes_back_unloaded(tests_by_mod
         assert series["force"][unloading][-1] < 0.02 * series["force"].max()
 
 
-def test_stiffness_rises_with_youngs_modulus(tests_by_modulus):
-    soft, stiff = (tests_by_modulus[e]["measures"] for e in MODULI)
-    assert stiff["bulk_stiffness_loading_pa"] > 1.3 * soft["bulk_stiffness_loading_pa"]
-    assert stiff["bulk_stiffness_unloading_pa"] > 1.3 * soft["bulk_stiffness_unloading_pa"]
-    assert stiff["max_strain"] < soft["max_strain"]
+def test_unloading_stiffness_rises_with_youngs_modulus_over_two_paired_seeds(paired):
+    """Measured (bench/trend_scatter.py, paired seeds 1-5), 2e7 over 5e6 Pa: unloading
+    stiffness ratio 1.60, 1.95, 2.22, 1.74, 2.06, 1.92 +- 0.25 (sd), SE 0.18 over 2 seeds:
+    1.3 <= 1.92 - 3 SE = 1.39 (Hertz alone would give 4^(2/3) = 2.5). The loading
+    stiffness (1.53 +- 0.34: rearrangement, not contact stiffness) and the peak strain
+    (0.024 +- 0.022 lower, reversed on seed 5) scatter too much to hold any margin."""
+    ratios = [
+        stiff["measures"]["bulk_stiffness_unloading_pa"]
+        / soft["measures"]["bulk_stiffness_unloading_pa"]
+        for soft, stiff in zip(*(paired[e] for e in MODULI), strict=True)
+    ]
+    assert mean(ratios) > 1.3, ratios
 
 
 def test_unloading_is_stiffer_than_loading(tests_by_modulus):
