@@ -15,20 +15,16 @@ from tests.smoke.cli_run import run_workflow
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "direct_shear_smoke.yaml"
-#: label -> overrides; SJKR at 1e5 J/m3 (3e5 makes epsd2 spin up during the fill).
+#: label -> overrides.
 #:
-#: No friction trend is asserted here: sliding friction 0.7 against 0.2 measured a paired
-#: difference of 12.1, 2.1, 2.6, 0.8, 23.7 deg in the internal friction angle on seeds 1-5
-#: (8.3 +- 9.7 deg, bench/trend_scatter.py direct_shear): holding even a 4 deg margin at
-#: 3 SE would take ~50 seeds a setting. The trend lives in that bench script.
-CASES = {
-    "mu0.2": ["sliding_friction=0.2"],
-    "mu0.2+sjkr": [
-        "sliding_friction=0.2",
-        "contact.cohesion_model=sjkr",
-        "contact.cohesion_energy_density=1e5",
-    ],
-}
+#: No trend is asserted here; both were measured on paired seeds 1-5 (bench/
+#: trend_scatter.py) and neither holds a margin at 3 SE affordably: sliding friction 0.7
+#: against 0.2 moved the internal friction angle by 12.1, 2.1, 2.6, 0.8, 23.7 deg
+#: (8.3 +- 9.7 deg; a 4 deg margin would take ~50 seeds a setting), and SJKR at 1e5 J/m3
+#: against none moved the cohesion intercept by 454, 527, 233, -179, -474 Pa (112 +- 428
+#: Pa: reversed on two seeds). Three 8 d cells fit a line through noise; the trends live
+#: in that bench script.
+CASES = {"mu0.2": ["sliding_friction=0.2"]}
 
 
 @pytest.fixture(scope="module")
@@ -47,12 +43,6 @@ def test_the_friction_angle_is_that_of_a_granular_bed(boxes):
 def test_cohesion_is_small_without_a_cohesion_model(boxes):
     m = boxes["mu0.2"]["measures"]
     assert abs(m["cohesion_pa"]) < 0.2 * np.mean(m["peak_shear_stress_pa"]), m
-
-
-def test_sjkr_raises_the_measured_cohesion(boxes):
-    dry = boxes["mu0.2"]["measures"]["cohesion_pa"]
-    wet = boxes["mu0.2+sjkr"]["measures"]["cohesion_pa"]
-    assert wet > dry + 200.0, f"without SJKR {dry:.0f} Pa, with {wet:.0f} Pa"
 
 
 def test_the_normal_stress_at_the_shear_plane_follows_the_lid_load(boxes):

@@ -41,12 +41,14 @@ def test_the_softest_heavy_heap_overlaps_more_than_five_percent_and_is_flagged(h
 
 
 def test_twenty_times_stiffer_overlaps_about_seven_times_less(heavy):
-    """Hertz: the static overlap goes as E^(-2/3); 20^(2/3) = 7.4."""
+    """Hertz: the static overlap goes as E^(-2/3); 20^(2/3) = 7.4. Measured (bench/
+    trend_scatter.py, paired seeds 1-5): 5.2, 6.7, 6.4, 6.6, 7.9, 6.6 +- 1.0 (sd), so one
+    seed holds 3.5 < ratio < 12 (6.6 -+ 3 sd = 3.7 .. 9.5)."""
     soft = heavy[5e6]["measures"]["max_overlap_ratio"]
     stiff = heavy[1e8]["measures"]["max_overlap_ratio"]
     assert stiff < OVERLAP_WARNING_RATIO
     assert not any(w.startswith("overlap_too_large") for w in heavy[1e8].get("warnings", []))
-    assert 4.0 < soft / stiff < 12.0
+    assert 3.5 < soft / stiff < 12.0
 
 
 def test_twice_the_rayleigh_time_past_the_guard_is_stopped_by_the_engine(tmp_path):
