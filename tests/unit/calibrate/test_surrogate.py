@@ -89,3 +89,19 @@ def test_the_believer_shrinks_the_uncertainty_only_where_a_proposal_is():
     assert clone.predict(far)[1][0] == pytest.approx(before_far, rel=0.05)
     assert clone.model.kernel_ == surface.model.kernel_  # hyperparameters kept
     assert surface.predict(gap)[1][0] == pytest.approx(before_gap)  # the original unchanged
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="surrogate.py: on a 3x3 grid an exactly linear measure is fitted with a 0.47 "
+    "length scale and a small amplitude, so between the nodes it is off by 0.04 with a "
+    "posterior std of 0.07 (0.001 on a 4x4 grid); a 3-level factorial then calls any band "
+    "narrower than ~0.1 'too uncertain' (found by tests/smoke/test_calibrate.py, issue 20)",
+)
+def test_a_linear_measure_on_a_three_level_grid_is_interpolated_between_the_nodes():
+    levels = np.linspace(0, 1, 3)
+    x = np.array([[a, b] for a in levels for b in levels])
+    y = 0.2 + 0.606 * x[:, 1]  # a restitution read by one of the two parameters
+    mean, std = Surface(x, y).predict_mean(np.array([[0.283, 0.733]]))
+    assert mean[0] == pytest.approx(0.2 + 0.606 * 0.733, abs=0.005)
+    assert std[0] < 0.01
