@@ -17,6 +17,11 @@ pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "bulk_density_smoke.yaml"
 FRICTIONS = (0.2, 0.7)
+#: An engine seed that no run of the solver uses (they use the workflow's seed, 1).
+FRESH_SEED = 101
+#: The bulk density's seed-to-seed standard deviation: 1429, 1431, 1440, 1436, 1426 kg/m3
+#: on seeds 1-5 at sliding friction 0.2 (bench/trend_scatter.py), sd 5.6.
+SCATTER_KG_M3 = 6.0
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +41,9 @@ def test_poured_spheres_pack_between_loose_and_close_random_packing(beds):
 
 
 def test_higher_sliding_friction_packs_looser(beds):
+    """One seed suffices. Measured (bench/trend_scatter.py, paired seeds 1-5), sliding 0.2
+    minus 0.7: core packing 0.032 +- 0.005 (sd), so 0.01 <= 0.032 - 3 sd = 0.018; whole
+    box 0.029 +- 0.004 and bulk density 73 +- 11 kg/m3, both far above 0 + 3 sd."""
     low, high = (beds[mu]["measures"] for mu in FRICTIONS)
     assert high["core_packing_fraction"] < low["core_packing_fraction"] - 0.01
     assert high["packing_fraction"] < low["packing_fraction"]
@@ -63,11 +71,21 @@ def test_every_inserted_particle_is_weighed_or_struck_off(beds):
         assert (final.positions[:, 2] > 0).all()
 
 
-def test_density_solver_meets_the_target_in_two_or_three_runs(tmp_path):
-    (solution,) = [run_workflow(SMOKE, tmp_path, command="density")]
+def test_the_density_found_gives_the_target_bulk_density_on_a_fresh_seed(tmp_path):
+    """The solver's answer, rerun with an engine seed none of its runs used, pours the
+    target's bulk density within its error plus three seed standard deviations (the
+    packing scatters by SCATTER between seeds, bench/trend_scatter.py)."""
+    solution = run_workflow(SMOKE, tmp_path / "solve", command="density")
     assert solution["converged"] is True
     assert 2 <= len(solution["runs"]) <= 3
-    last = solution["runs"][-1]
-    assert abs(last["bulk_density"] - 1500.0) <= 15.0
     packings = [r["packing_fraction"] for r in solution["runs"]]
     assert max(packings) - min(packings) < 0.01  # packing barely depends on density
+    (rerun,) = run_workflow(
+        SMOKE,
+        tmp_path / "rerun",
+        f"material.density={solution['density']}",
+        f"experiments.0.seed={FRESH_SEED}",
+    )
+    assert rerun["status"] == "complete", rerun
+    bulk = rerun["measures"]["bulk_density_kg_m3"]
+    assert abs(bulk - 1500.0) <= 15.0 + 3 * SCATTER_KG_M3, (solution["density"], bulk)

@@ -2,14 +2,17 @@
 
 import pytest
 
+from orchestrator.api import run_once
 from orchestrator.stages import run_stages
 from tests.conftest import REPO
 
 pytestmark = pytest.mark.engine
 
+STAGED = REPO / "workflows" / "staged_smoke.yaml"
+
 
 def test_the_staged_example_runs_every_stage_and_carries_values_forward(tmp_path):
-    staged = run_stages(REPO / "workflows" / "staged_smoke.yaml", out=tmp_path)
+    staged = run_stages(STAGED, out=tmp_path / "staged")
     by_name = {s.name: s for s in staged.stages}
     assert staged.ok, staged.message
     assert list(by_name) == [
@@ -21,8 +24,17 @@ def test_the_staged_example_runs_every_stage_and_carries_values_forward(tmp_path
     ]
     density = by_name["density"]
     assert density.verdict == "converged"
-    last = density.details["solution"]["runs"][-1]
-    assert abs(last["bulk_density"] - 1500.0) <= 30.0
+    # converged means its last run was within the band; independent of that, the density
+    # found pours the target on an engine seed none of the stage's runs used, within the
+    # band plus three seed standard deviations (6 kg/m3, bench/trend_scatter.py)
+    (rerun,) = run_once(
+        STAGED,
+        [f"material.density={density.values['density']}", "experiments.0.seed=101"],
+        ["density_box"],
+        tmp_path / "rerun",
+    )
+    assert rerun.status == "complete", rerun.failure_reason
+    assert abs(rerun.measures["bulk_density_kg_m3"] - 1500.0) <= 30.0 + 3 * 6.0
     # the direct stages assign the lab value and the model reproduces it within the band
     drop = by_name["wall_restitution"].details["checks"]["wall_drop"]["targets"]["restitution"]
     assert by_name["wall_restitution"].values == {"wall_restitution": 0.45} and drop["within"]
