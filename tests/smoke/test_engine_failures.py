@@ -129,7 +129,7 @@ def test_an_insertion_region_too_small_for_its_count_is_underfilled_though_it_ex
     err = engine_run(tmp_path, deck)
     assert err.kind == "underfilled"
     assert err.returncode == 0
-    inserted = parse_log((tmp_path / "log.liggghts").read_text()).inserted
+    inserted = parse_log((tmp_path / "log.liggghts").read_text(errors="replace")).inserted
     assert 0 < inserted < 400
     assert f"only {inserted} particles were inserted" in err.reason
 
@@ -149,7 +149,7 @@ def test_particles_leaving_the_box_are_lost_atoms_with_the_lost_guard_raised(tmp
     err = engine_run(tmp_path, deck)
     assert err.kind == "lost_atoms"
     assert err.reason.startswith("ERROR: Lost atoms")
-    summary = parse_log((tmp_path / "log.liggghts").read_text())
+    summary = parse_log((tmp_path / "log.liggghts").read_text(errors="replace"))
     assert summary.inserted == 20 and not summary.has("DEMCAL_DONE")
 
 
@@ -186,8 +186,8 @@ def test_an_error_on_the_screen_only_after_the_log_is_closed_is_still_an_engine_
     err = engine_run(tmp_path, "log none\nunits si\ndemcal_no_such_command 1\n")
     assert err.kind == "engine_error"
     assert err.reason.startswith("ERROR: Unknown command: demcal_no_such_command")
-    assert "ERROR" not in (tmp_path / "log.liggghts").read_text()
-    assert err.reason in (tmp_path / "engine.stdout").read_text()
+    assert "ERROR" not in (tmp_path / "log.liggghts").read_text(errors="replace")
+    assert err.reason in (tmp_path / "engine.stdout").read_text(errors="replace")
 
 
 def test_a_one_rank_error_aborts_through_mpi_and_is_an_engine_error(tmp_path):
@@ -196,7 +196,7 @@ def test_a_one_rank_error_aborts_through_mpi_and_is_an_engine_error(tmp_path):
     err = engine_run(tmp_path, "log none\natom_style granular\nread_restart no.such.restart\n")
     assert err.kind == "engine_error"
     assert err.reason.startswith("ERROR on proc 0: Cannot open restart file no.such.restart")
-    assert "MPI_ABORT" in (tmp_path / "engine.stderr").read_text()
+    assert "MPI_ABORT" in (tmp_path / "engine.stderr").read_text(errors="replace")
     assert err.returncode != 0
 
 
@@ -214,8 +214,10 @@ def test_an_engine_stopped_on_request_is_ended_and_reported_interrupted(tmp_path
     with pytest.raises(SimulationError) as info:
         run_engine(deck_path, EngineConfig(timeout_s=60), stop=stop)
     assert info.value.kind == "interrupted"
-    # ended, not left running in the folder (LIGGGHTS exits 0 on SIGTERM here)
-    assert "Loop time" not in (tmp_path / "log.liggghts").read_text()
+    # ended, not left running in the folder (LIGGGHTS exits 0 on SIGTERM here); on a
+    # loaded machine it may be ended before it opened its log
+    log = tmp_path / "log.liggghts"
+    assert not log.exists() or "Loop time" not in log.read_text(errors="replace")
     assert engines_in(tmp_path) == []
 
 
