@@ -50,7 +50,7 @@ def plot_side_view(
         )
         ax.add_collection(circles)
         ax.set_aspect("equal")
-        ax.autoscale_view()
+        _fit_to_spheres(ax, u[mask], v[mask], frame.radii[mask])
     ax_side.set(xlabel="x [m]", ylabel="z [m]", title="side (colour: y)")
     ax_top.set(xlabel="x [m]", ylabel="y [m]", title="top (colour: z)")
     fig.suptitle(title or f"{len(frame)} particles")
@@ -59,3 +59,13 @@ def plot_side_view(
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def _fit_to_spheres(ax, u: np.ndarray, v: np.ndarray, radii: np.ndarray) -> None:
+    """Axes around the spheres' edges, not their centres: a one-layer bed keeps its
+    height and no outer particle is cut (autoscaling sees only the offsets)."""
+    if not len(u):
+        return
+    pad = 0.5 * float(radii.max())
+    ax.set_xlim(float((u - radii).min()) - pad, float((u + radii).max()) + pad)
+    ax.set_ylim(float((v - radii).min()) - pad, float((v + radii).max()) + pad)

@@ -35,12 +35,14 @@ ROW = [(2 * R * k, 0.0, R) for k in range(10)]
 
 def coloured_boxes(path):
     """Width / height (pixels) of what is coloured (the particles, not axes or text) in the
-    left (side) and right (top) half of the picture."""
+    side and the top view: the two are split at the widest run of uncoloured columns."""
     rgb = image.imread(path)[..., :3]
     coloured = (rgb.max(axis=2) - rgb.min(axis=2)) > 0.2
-    half = coloured.shape[1] // 2
+    used = np.flatnonzero(coloured.any(axis=0))
+    gap = int(np.argmax(np.diff(used)))
+    split = (used[gap] + used[gap + 1]) // 2
     ratios = []
-    for part in (coloured[:, :half], coloured[:, half:]):
+    for part in (coloured[:, :split], coloured[:, split:]):
         rows, cols = np.nonzero(part)
         assert len(rows) > 50, "no particles drawn"
         ratios.append((cols.max() - cols.min() + 1) / (rows.max() - rows.min() + 1))
@@ -65,12 +67,6 @@ def test_the_slab_drops_particles_off_the_cross_section_from_the_side_view_only(
     assert slab_top == pytest.approx(0.105 / 0.125, rel=0.12)  # from above it is still there
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="report/views.py scales the axes to the particle centres only: a one-layer bed "
-    "(every z equal) is drawn as a line in the side view, and the outer particles of any "
-    "frame are cut at the axes (found by this test, issue 20)",
-)
 def test_a_single_layer_is_drawn_one_diameter_high(tmp_path):
     side, top = coloured_boxes(plot_side_view(frame_of(ROW), tmp_path / "row.png"))
     assert side == pytest.approx(10.0, rel=0.25)
