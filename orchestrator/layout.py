@@ -62,6 +62,16 @@ def run_dir(out_dir: Path, run_id: str) -> Path:
     return runs_dir(out_dir) / run_id
 
 
+#: A rig mesh's frames of a dump series ``<series>.dump``: ``<series>_<mesh>_<step>`` +
+#: this suffix (LIGGGHTS's ``dump mesh/stl`` puts the step where the ``*`` is).
+RIG_FRAME_SUFFIX = ".rig.stl"
+
+
+def rig_frame_pattern(series: str, mesh: str) -> str:
+    """The ``dump mesh/stl`` file name of a rig mesh's frames in a dump series."""
+    return f"{series}_{mesh}_*{RIG_FRAME_SUFFIX}"
+
+
 def series_files(run_dir: Path, dump_stem: str, steps) -> tuple[Path, list[Path]]:
     """The ``.pvd`` collection of one dump series and the ``.vtp`` file of each step."""
     folder = Path(run_dir) / PARAVIEW_DIR

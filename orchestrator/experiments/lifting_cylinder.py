@@ -33,6 +33,9 @@ from orchestrator.layout import FINAL_DUMP
 from orchestrator.measures.aor import angle_of_repose
 
 MESH_FILE = "cylinder.stl"
+#: Frames of the lift's dump series (particles and cylinder, for ParaView): few enough to
+#: cost nothing, enough to watch the heap slump.
+LIFT_FRAMES = 10
 
 
 class LiftingCylinderGeometry(Geometry):
@@ -89,6 +92,7 @@ class LiftingCylinder(Experiment):
         half_width = g.floor_extent * radius
         box_top = cylinder_height + lift_distance + 4.0 * r_max
         warnings = across_warnings({"diameter": diameter}, 2.0 * r_max)
+        lift_steps = steps(lift_distance / g.lift_speed, dt)
         variables: dict[str, Any] = {
             "box": [
                 -half_width - 2 * r_max,
@@ -110,7 +114,8 @@ class LiftingCylinder(Experiment):
             "fill_min_steps": steps(fill_time(insert_depth), dt),
             "lift_speed": g.lift_speed,
             "lift_distance": lift_distance,
-            "lift_steps": steps(lift_distance / g.lift_speed, dt),
+            "lift_steps": lift_steps,
+            "lift_frame_steps": max(1, lift_steps // LIFT_FRAMES),
             "velocity_bound": velocity_bound(box_top) + g.lift_speed,
         }
         files = {MESH_FILE: stl_text(open_cylinder(radius, cylinder_height), "cylinder")}

@@ -110,18 +110,55 @@ def write_vtp(frame: ParticleFrame, path: str | Path) -> Path:
     return path
 
 
+def stl_to_vtp(stl: str | Path, path: str | Path) -> Path:
+    """A rig mesh frame (STL, as LIGGGHTS's ``dump mesh/stl`` writes it) as VTK XML PolyData."""
+    from vtkmodules.vtkIOGeometry import vtkSTLReader
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
+
+    reader = vtkSTLReader()
+    reader.SetFileName(str(stl))
+    reader.Update()
+    if reader.GetOutput().GetNumberOfCells() == 0:
+        raise ReadError(f"rig frame {stl} holds no triangles", Path(stl))
+    writer = vtkXMLPolyDataWriter()
+    writer.SetFileName(str(path))
+    writer.SetInputData(reader.GetOutput())
+    writer.SetDataModeToBinary()
+    if not writer.Write():
+        raise OSError(f"vtk could not write {path}")
+    return Path(path)
+
+
+def read_vtp_points(path: str | Path) -> np.ndarray:
+    """The points of a VTK XML PolyData file, (n, 3)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+
+    reader = vtkXMLPolyDataReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    points = reader.GetOutput().GetPoints()
+    if points is None:
+        raise ReadError(f"{path} holds no points", Path(path))
+    return vtk_to_numpy(points.GetData()).astype(float)
+
+
 def write_pvd(entries, path: str | Path) -> Path:
-    """A ParaView collection: ``entries`` are (time in s, file) pairs, files written
-    relative to the collection's folder so that the run folder can move."""
+    """A ParaView collection: ``entries`` are (time in s, file) or (time in s, file, part)
+    tuples (part 0 the particles, 1 on the rig meshes), files written relative to the
+    collection's folder so that the run folder can move."""
     path = Path(path)
     lines = [
         '<?xml version="1.0"?>',
         '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
         "  <Collection>",
     ]
-    for time, file in entries:
+    for time, file, *part in entries:
         relative = Path(file).relative_to(path.parent) if Path(file).is_absolute() else file
-        lines.append(f'    <DataSet timestep="{float(time)!r}" part="0" file="{relative}"/>')
+        lines.append(
+            f'    <DataSet timestep="{float(time)!r}" part="{part[0] if part else 0}" '
+            f'file="{relative}"/>'
+        )
     lines += ["  </Collection>", "</VTKFile>", ""]
     path.write_text("\n".join(lines))
     return path

@@ -32,6 +32,7 @@ from orchestrator.layout import (
     INPUTS_NAME,
     LOG_NAME,
     RENDER_NAME,
+    RIG_FRAME_SUFFIX,
     RUN_RESULT_NAME,
     SPEC_NAME,
     STDERR_NAME,
@@ -234,7 +235,11 @@ def _runs_deck(argv: list[bytes]) -> bool:
 
 
 def _is_dump(file: Path) -> bool:
-    return file.suffix in DUMP_SUFFIXES or file.name.startswith("dump")
+    return (
+        file.suffix in DUMP_SUFFIXES
+        or file.name.startswith("dump")
+        or file.name.endswith(RIG_FRAME_SUFFIX)
+    )
 
 
 def _signal(pid: int, sig: int) -> None:

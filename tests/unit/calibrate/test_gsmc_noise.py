@@ -70,7 +70,7 @@ def test_under_scatter_it_stops_only_once_the_answer_is_known_to_its_precision()
 
 
 def test_precision_must_be_positive():
-    with pytest.raises(ConfigError, match="calibration.precision") as info:
+    with pytest.raises(ConfigError, match=r"calibration\.precision") as info:
         GSMC(SPACE, crossing(), precision=0.0)
     assert info.value.field == "calibration.precision"
 

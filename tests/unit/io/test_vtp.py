@@ -129,6 +129,66 @@ def test_a_runs_dump_series_becomes_a_pvd_in_simulated_seconds(data_dir, tmp_pat
         assert_allclose(arrays["velocity"], frame.velocities, rtol=0, atol=0)
 
 
+def rig_stl(z: float) -> str:
+    """One triangle at height ``z``, as LIGGGHTS's dump mesh/stl writes a mesh frame."""
+    corners = [(0.0, 0.0, z), (0.01, 0.0, z), (0.0, 0.01, z + 0.02)]
+    vertices = "".join(f"      vertex {x} {y} {c}\n" for x, y, c in corners)
+    return (
+        "solid LIGGGHTS_STL_EXPORT\n  facet normal 0 -1 0\n    outer loop\n"
+        f"{vertices}    endloop\n  endfacet\nendsolid LIGGGHTS_STL_EXPORT\n"
+    )
+
+
+def test_a_rig_mesh_dumped_beside_a_series_moves_in_the_same_collection(data_dir, tmp_path):
+    """The lifting cylinder's lift: particles as part 0, the cylinder's frames as part 1
+    at the same simulated times, each mesh frame at its dumped height."""
+    from orchestrator.io.vtk import read_vtp_points
+    from orchestrator.layout import RIG_FRAME_SUFFIX
+    from orchestrator.run.paraview import write_series
+
+    run = tmp_path / "run"
+    run.mkdir()
+    steps = [100, 200, 300]
+    (run / "lift.dump").write_text(frames_dump(data_dir, steps))
+    for k, step in enumerate(steps):
+        (run / f"lift_cylinder_{step}{RIG_FRAME_SUFFIX}").write_text(rig_stl(0.005 * k))
+    (pvd,) = write_series(run, timestep_s=1e-3)
+    sets = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
+    parts = {}
+    for s in sets:
+        parts.setdefault(s.get("part"), []).append((float(s.get("timestep")), s.get("file")))
+    assert [t for t, _ in parts["0"]] == pytest.approx([0.1, 0.2, 0.3])
+    assert [t for t, _ in parts["1"]] == pytest.approx([0.1, 0.2, 0.3])
+    lows = [read_vtp_points(pvd.parent / f)[:, 2].min() for _, f in parts["1"]]
+    assert lows == pytest.approx([0.0, 0.005, 0.01])
+
+
+def test_the_lifting_cylinder_deck_dumps_the_cylinder_beside_the_particles_while_it_lifts():
+    from orchestrator.layout import RIG_FRAME_SUFFIX, rig_frame_pattern
+    from orchestrator.run.deck import render_text
+    from orchestrator.run.runspec import build_specs
+    from orchestrator.workflow.load import load_workflow
+    from tests.conftest import REPO
+
+    (spec,) = build_specs(load_workflow(REPO / "workflows" / "lifting_cylinder_smoke.yaml"))
+    deck = render_text(spec)[0].splitlines()
+    start = deck.index(next(line for line in deck if line.startswith("fix lift all move/mesh")))
+    stop = deck.index("unfix lift")
+    during = [line for line in deck[start:stop] if line.startswith(("dump", "undump", "run"))]
+    particles, cylinder, run, *undumps = during
+    every = particles.split()[4]
+    assert particles.split()[:5] == ["dump", "lift", "all", "custom", every]
+    assert particles.split()[5] == "lift.dump"
+    assert cylinder.split() == [
+        "dump", "lift_cylinder", "all", "mesh/stl", every,
+        rig_frame_pattern("lift", "cylinder"), "cylinder",
+    ]  # fmt: skip
+    assert cylinder.split()[5].endswith(RIG_FRAME_SUFFIX)
+    lift_steps = int(run.split()[1])
+    assert 8 <= lift_steps // int(every) <= 11  # about ten frames of the lift
+    assert undumps == ["undump lift", "undump lift_cylinder"]
+
+
 def test_pruning_keeps_final_vtp_and_drops_the_series(data_dir, tmp_path):
     from orchestrator.run.paraview import write_final_vtp, write_series
     from orchestrator.run.rundir import RunDir
@@ -138,6 +198,8 @@ def test_pruning_keeps_final_vtp_and_drops_the_series(data_dir, tmp_path):
     (run / "inputs.json").write_text(json.dumps({}))
     (run / FINAL_DUMP).write_text((data_dir / "heap_363.dump").read_text())
     (run / "frames.dump").write_text(frames_dump(data_dir, [10, 20]))
+    (run / "frames_cylinder_10.rig.stl").write_text(rig_stl(0.0))
+    (run / "frames_cylinder_20.rig.stl").write_text(rig_stl(0.01))
     write_final_vtp(run)
     write_series(run, 1e-5)
     RunDir(run).prune_dumps("final")
