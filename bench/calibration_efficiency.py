@@ -22,11 +22,11 @@ cumulative error of the evaluated points against runs, one panel per problem).
     .venv/bin/python bench/calibration_efficiency.py --engine        # LIGGGHTS, ~1.5 h
 
 ``--engine`` runs the one problem whose forward model is the engine itself
-(bench/engine_forward.py: the lifting cylinder and draw-down smoke decks of
-workflows/gsmc_example.yaml, targets made by them at the hidden truth with other seeds),
-one seed, 24 runs per method beside the factorial's 64, and writes
-bench/out/calibration_efficiency_engine.*; every answer is run once more to tell whether
-it is really inside the bands.
+(bench/engine_forward.py: the rotating drum and periodic draw-down of
+bench/engine_problem.yaml, targets the mean of 5 seeds at the hidden truth, every
+evaluation a fresh engine seed), one seed, 30 runs per method (``--levels`` sets the
+factorial's grid), and writes bench/out/calibration_efficiency_engine.*; every answer is
+run at 5 check seeds, and the mean of each measure tells whether it is inside its band.
 
 The peers' environment: see bench/README.md ("Calibration efficiency"). ACCES runs each
 evaluation in a new Python process (about 0.4 s of CPU here), which dominates its wall
@@ -552,7 +552,7 @@ def chart(data: dict, path: Path) -> None:
         [*handles, star, edge],
         [
             *labels,
-            "the method's answer, run once more\n(analytic: without noise)",
+            "the method's answer: the mean of its\n5 check seeds (analytic: without noise)",
             "error 1: one measure at its band edge",
         ],
         loc="center",
