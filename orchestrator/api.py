@@ -22,6 +22,7 @@ from orchestrator.calibrate.loop import Calibration
 from orchestrator.calibrate.loop import analyse as analyse_ledger
 from orchestrator.calibrate.loop import calibrate as calibrate_once
 from orchestrator.calibrate.objective import compare
+from orchestrator.fidelity.qualify_run import Qualification, run_qualification
 from orchestrator.fidelity.report import LadderReport, apply_recommendation
 from orchestrator.fidelity.run import run_ladder
 from orchestrator.inputs.paths import inside, output_directory
@@ -237,6 +238,44 @@ def fidelity(
     if apply_to is not None and not ladder.stopped:
         apply_recommendation(source, ladder, apply_to, overrides)
     return ladder
+
+
+def qualify(
+    source,
+    experiment: str | None = None,
+    *,
+    overrides: list[str] | None = None,
+    seeds: int = 5,
+    sets: list[str] | None = None,
+    knobs: list[str] | None = None,
+    out: Path | None = None,
+    workers: int | None = 1,
+    run: bool = True,
+    stop: threading.Event | None = None,
+    on_progress: OnProgress | None = None,
+    handle_signals: bool = False,
+    command: str = "",
+) -> Qualification:
+    """Qualify one experiment's deck for calibration: seed scatter, deviation from one
+    more faithful rung per knob, cost and sensitivity at the low and high friction sets,
+    judged against half a typical lab band (``fidelity.qualify``); resumable from OUT's
+    ledger; ``run=False`` only reports what the ledger holds."""
+    output_folder(source, overrides, out)
+    return run_qualification(
+        source,
+        experiment,
+        overrides=overrides,
+        seeds=seeds,
+        sets=sets or ["low", "high"],
+        knobs=knobs,
+        out=out,
+        workers=workers,
+        run=run,
+        stop=stop,
+        on_progress=on_progress,
+        handle_signals=handle_signals,
+        command=command,
+    )
 
 
 def measure_photo(

@@ -13,6 +13,7 @@ An output folder (``--out``, or ``output.dir`` of the workflow) holds::
     calibration/             calibration.json workflow.json calibration.png ...
     stages/<stage>/stage.json and stages.json   the staged procedure
     fidelity/                fidelity.csv fidelity.json and charts
+    qualify/<experiment>/    qualify.csv qualify.json qualify.md qualify.png
     report.html summary.md summary.json
 """
 
@@ -48,6 +49,12 @@ STAGES_SUMMARY = "stages.json"
 FIDELITY_DIR = "fidelity"
 FIDELITY_TABLE = "fidelity.csv"
 FIDELITY_SUMMARY = "fidelity.json"
+
+QUALIFY_DIR = "qualify"
+QUALIFY_TABLE = "qualify.csv"
+QUALIFY_SUMMARY = "qualify.json"
+QUALIFY_MD = "qualify.md"
+QUALIFY_CHART = "qualify.png"
 
 REPORT_NAME = "report.html"
 SUMMARY_MD = "summary.md"

@@ -286,6 +286,54 @@ def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt
     return STOPPED if ladder.stopped else 0
 
 
+def qualify(
+    workflow, overrides, experiment, seeds, sets, knobs, workers, out, report_only, fmt
+) -> int:
+    """Qualify an experiment's deck for calibration against half a typical lab band.
+
+    Measures seed scatter, the deviation from one more faithful rung per knob, cost and
+    sensitivity (low and high friction sets); writes OUT/qualify/<experiment>/ (csv,
+    json, md, png). Resumable: finished runs are cached in OUT's ledger. Exits 0 when
+    every judged measure qualifies, 1 when one does not (or is incomplete), 130 when
+    stopped.
+    """
+    from orchestrator import api
+
+    _err(formatting.output_folder(api.output_folder(workflow, list(overrides), out)))
+    with progress.rounds_bar() as update:
+        result = api.qualify(
+            workflow,
+            experiment,
+            overrides=list(overrides),
+            seeds=seeds,
+            sets=_listed(sets),
+            knobs=_listed(knobs) if knobs else None,
+            out=out,
+            workers=workers,
+            run=not report_only,
+            on_progress=update,
+            handle_signals=not report_only,
+            command=_qualify_command(workflow, overrides, experiment, seeds, sets, knobs, out),
+        )
+    _out(formatting.qualification(result, fmt))
+    return STOPPED if result.stopped else 0 if result.qualifies else 1
+
+
+def _qualify_command(workflow, overrides, experiment, seeds, sets, knobs, out) -> str:
+    """The command that gives this qualification's table, for its report."""
+    parts = ["demcal qualify", str(workflow)]
+    parts += [f"--set {item}" for item in overrides]
+    parts += [f"--experiment {experiment}"] if experiment else []
+    parts += [f"--seeds {seeds}", f"--sets {sets}"]
+    parts += [f"--knobs {knobs}"] if knobs else []
+    parts += [f"--out {out}"] if out else []
+    return " ".join(parts)
+
+
+def _listed(text: str) -> list[str]:
+    return [part.strip() for part in text.split(",") if part.strip()]
+
+
 # --- the table ---------------------------------------------------------------------------
 
 #: name -> (the command, its arguments and options)
@@ -305,6 +353,7 @@ COMMANDS: dict[str, tuple[Callable[..., int], list]] = {
     "tell": (tell, options.TELL),
     "report": (report, options.REPORT),
     "fidelity": (fidelity, options.FIDELITY),
+    "qualify": (qualify, options.QUALIFY),
 }
 
 for _name, (_command, _params) in COMMANDS.items():

@@ -19,6 +19,7 @@ from orchestrator.layout import CALIBRATION_DIR
 if TYPE_CHECKING:
     from orchestrator.calibrate.density import DensitySolution
     from orchestrator.calibrate.loop import Calibration
+    from orchestrator.fidelity.qualify_run import Qualification
     from orchestrator.fidelity.report import LadderReport
     from orchestrator.run.pipeline import RunResult
     from orchestrator.stages import StagedCalibration
@@ -133,6 +134,15 @@ def density(solution: DensitySolution, fmt: str) -> str:
 
 def ladder(report: LadderReport, fmt: str) -> str:
     return to_json(report.to_json()) if fmt == "json" else report.describe() + "\n"
+
+
+def qualification(result: Qualification, fmt: str) -> str:
+    """``demcal qualify``: the verdict and cost tables, and where the report is."""
+    if fmt == "json":
+        return to_json(result.to_json())
+    where = f"report: {result.report_dir}\n" if result.files else ""
+    stopped = "stopped: rerun the same command to resume\n" if result.stopped else ""
+    return result.markdown() + stopped + where
 
 
 # --- sweeps -------------------------------------------------------------------------

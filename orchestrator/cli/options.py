@@ -123,3 +123,24 @@ FIDELITY = [
     ),
     FORMAT,
 ]
+QUALIFY = [
+    *WORKFLOW,
+    click.option("--experiment", help="The experiment to qualify (its name)."),
+    click.option("--seeds", type=click.IntRange(min=5), default=5, show_default=True),
+    click.option(
+        "--sets",
+        default="low,high",
+        show_default=True,
+        help="Parameter sets: low, high (friction corners of the box) and/or given.",
+    ),
+    click.option(
+        "--knobs",
+        default=None,
+        help="Comma-separated knobs (default particles,youngs_modulus,timestep_fraction,"
+        "depth; also speed, settle_velocity).",
+    ),
+    click.option("--workers", type=_positive, default=1, show_default=True),
+    click.option("--out", type=_folder),
+    click.option("--report-only", is_flag=True, help="Run nothing: judge what OUT's ledger holds."),
+    FORMAT,
+]

@@ -83,7 +83,7 @@ def run_ladder(
             stopped = True
             break
         rows[rung.name] = run_rung(rung.name, workflows[rung.name])
-    _add_particle_steps(rows, out_dir)
+    add_particle_steps(rows, out_dir)
     given = {r.name for r in rungs if {row["id"] for row in rows.get(r.name, [])} == as_given}
     config_experiment = base.experiment(label)
     units = measure_units(config_experiment.kind)
@@ -106,7 +106,7 @@ def run_ladder(
             name: run_rung(name, rung_workflow(base, rung, label))
             for name, rung in ((COMBINED, combined), ("as given", None))
         }
-        _add_particle_steps(found, out_dir)
+        add_particle_steps(found, out_dir)
         rows[COMBINED] = found[COMBINED]
         report.combination_run = measure_combination(
             SeedValues.of(found[COMBINED], units),
@@ -123,7 +123,7 @@ def run_ladder(
     return report
 
 
-def _add_particle_steps(rows: dict[str, list[dict]], out_dir: Path) -> None:
+def add_particle_steps(rows: dict[str, list[dict]], out_dir: Path) -> None:
     """Each complete run's steps x atoms from its engine log: a cost independent of load."""
     for row in itertools.chain.from_iterable(rows.values()):
         if row["status"] == "complete" and "particle_steps" not in row:
