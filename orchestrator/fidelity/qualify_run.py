@@ -315,14 +315,21 @@ def run_qualification(
 
 
 def _warnings(rows: list[dict], out_dir: Path) -> Counter:
-    """The warnings the complete runs raised, counted by their text before any colon."""
+    """The warnings the complete runs raised, counted by kind."""
     counted: Counter = Counter()
     for row in rows:
         if row["status"] != "complete":
             continue
         stored = RunDir(out_dir / row["run_dir"]).result() or {}
-        counted.update(str(w).split(":", 1)[0] for w in stored.get("warnings", []))
+        counted.update(warning_kind(str(w)) for w in stored.get("warnings", []))
     return counted
+
+
+def warning_kind(text: str) -> str:
+    """A warning's kind, for counting: its text before the first colon (the flag, or the
+    field a sizing note is about), marked as such for the particles-across note."""
+    head = text.split(":", 1)[0]
+    return f"{head} < 10 d across" if "particle diameters across" in text else head
 
 
 def write_report(result: Qualification) -> list[Path]:
