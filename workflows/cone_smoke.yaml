@@ -1,7 +1,7 @@
 # Reduced cone (hourglass) deck for CI and quick checks: a 16-diameter cylinder with an
 # 8-diameter orifice, filled 7 diameters deep (about 1610 particles); the orifice and the
-# fill are below the 10 particles across recommended, hence two warnings. A 6-diameter
-# orifice arched. The wall is smoother than the particles (a perspex cylinder): with
+# fill are below the 10 particles across recommended, hence two warnings, accepted to keep
+# CI at seconds. A 6-diameter orifice arched. The wall is smoother than the particles (a perspex cylinder): with
 # wall friction 0.5 and wall rolling 0.3 the crater is steeper (40-51 deg) and answers
 # less to the particles' rolling friction.
 schema_version: 1

@@ -1,5 +1,8 @@
 # Direct shear for CI: three cells 8 diameters wide and high (~600 particles each),
 # consolidated under 1, 2 and 3 kPa and sheared by 15 % of the width at 0.05 m/s.
+# Accepted warnings: width and height 8 d across (< 10). Three cells of ~600 particles keep
+# CI at seconds; at this size the friction angle scatters 36-50 deg between seeds (issue
+# 18), so this deck checks the physics of the test, not a calibration.
 schema_version: 1
 name: direct-shear-smoke
 engine: {executable: liggghts, timeout_s: 600}

@@ -1,5 +1,7 @@
 # Reduced discharge deck for CI and quick checks: a 12 d square bin with an 8 d bed
 # (~1300 particles) emptied through an 8 d orifice, a few seconds on one core.
+# Accepted warnings: fill height and orifice 8 d across (< 10), to keep the bin small;
+# bench/beverloo.py runs the wider orifices a flow-rate calibration needs.
 schema_version: 1
 name: discharge-smoke
 engine: {executable: liggghts, timeout_s: 300}

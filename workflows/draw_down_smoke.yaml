@@ -4,6 +4,8 @@
 # core. A smaller or thinner rig leaves a lower-box heap too small to show rolling friction
 # above the seed-to-seed scatter (measured: a 6 d deep slab reversed the order for 1 of 3
 # seeds; this one raised the lower angle by 3.2, 4.1 and 6.6 deg from rolling 0.1 to 0.4).
+# Accepted warnings: depth 8 d, slot 5 d and bed 7 d across (< 10), for the reasons above;
+# a calibration uses a periodic depth (workflows/draw_down_calibration.yaml).
 schema_version: 1
 name: draw-down-smoke
 engine: {executable: liggghts, timeout_s: 300}

@@ -1,5 +1,6 @@
 # Reduced funnel deck for CI and quick checks: 1000 particles through a 7-diameter outlet
-# (below the 10 recommended, hence a warning) 2 outlet diameters above the floor. Fewer
+# (below the 10 recommended, hence a warning, accepted to keep CI at seconds) 2 outlet
+# diameters above the floor. Fewer
 # particles pour no heap: 500 spread into a 3-layer pancake (8 deg), 700 give 10-12 deg
 # whatever the rolling friction. With 1000, rolling friction 0.1 gives 14.4-14.6 deg and
 # 0.4 gives 22.3-23.2 deg over two seeds (sliding 0.5).

@@ -1,5 +1,8 @@
 # Reduced lifting-cylinder deck for CI and quick checks: 500 particles, ~7 s on one core.
-# A low, wide fill (fill_aspect 0.6) keeps the cylinder ~10 particles across.
+# A low, wide fill (fill_aspect 0.6) keeps the cylinder ~10 particles across: 9.7 d, so
+# `demcal check` warns "only 9.7 particle diameters across". Accepted: the smoke tests and
+# the seed-spread, fidelity and qualification benchmarks run this exact deck, and their
+# recorded numbers would change with it; demo.yaml fills lower (0.5, 10.3 d) and clears it.
 schema_version: 1
 name: lifting-cylinder-smoke
 engine: {executable: liggghts, timeout_s: 300}

@@ -1,6 +1,7 @@
 # Reduced rotating-drum deck for CI and quick checks: a thin drum (7 particle diameters
-# long between frictional end walls that turn with it), 500 particles, Fr = 9e-3 (the
-# fast end of the rolling regime, so that a short spin-up reaches the steady state).
+# long between frictional end walls that turn with it, hence the accepted warning on its
+# length), 500 particles, Fr = 9e-3 (the fast end of the rolling regime, so that a short
+# spin-up reaches the steady state).
 # Rolling friction is low so that the angle answers to sliding friction: with 0.02,
 # sliding 0.2 gives 29-31 deg and 0.7 gives 36-38 deg over three seeds.
 schema_version: 1

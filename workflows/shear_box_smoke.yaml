@@ -1,6 +1,7 @@
 # Reduced shear box (ledge) deck for CI and quick checks: a thin slab (6 particle diameters
 # deep between frictional front and back walls, an accepted reduced deck, see the
-# template), 14 d long, a 10 d bed: ~960 particles, a few seconds on one core.
+# template, hence the accepted warning on its depth), 14 d long, a 10 d bed: ~960
+# particles, a few seconds on one core.
 schema_version: 1
 name: shear-box-smoke
 engine: {executable: liggghts, timeout_s: 300}

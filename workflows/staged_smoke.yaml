@@ -2,6 +2,8 @@
 # from a bulk-density test, particle-wall restitution from a drop test and particle-wall
 # friction from an inclined wall (direct measurements), rolling friction from a
 # lifting-cylinder factorial, then validation on a funnel test that no stage used.
+# Accepted warnings: the lifting cylinder (9.7 d) and the funnel outlet (7 d) are the
+# smoke decks' own (see lifting_cylinder_smoke.yaml and funnel_smoke.yaml).
 schema_version: 1
 name: staged-smoke
 engine: {executable: liggghts, timeout_s: 300}

@@ -1,6 +1,8 @@
 # Reduced lifting-cylinder deck with tri_pyramid clumps (issue 10, chapter §1.5.1.3):
 # three spheres in a pyramid without rolling resistance (rolling friction defaults to 0
-# for clumps). 200 clumps = 600 spheres; ~10 s on one free core.
+# for clumps). 200 clumps = 600 spheres; ~10 s on one free core. Accepted warning: the
+# cylinder is 5.9 sphere diameters across (200 clumps, each ~1.7 spheres wide); the deck
+# compares clumps with spheres at equal cost (bench/shapes.py), not a calibration.
 schema_version: 1
 name: tri-pyramid-smoke
 engine: {executable: liggghts, timeout_s: 300}
