@@ -315,9 +315,16 @@ def judge_measure(
     verdict = MeasureVerdict(measure, band, band_at, spread, checks)
     reasons, missing = [], []
     for s in sets:
+        for deck in [AS_GIVEN, *(r.name for r in rungs)]:
+            reasons += _run_problems(measure, deck, s, values[(s, deck)], seeds)
+    for s in sets:
         n = len(given[s])
         if n < seeds:
-            missing.append(f"{s}: {n}/{seeds} seeds of the deck as given")
+            if (
+                values[(s, AS_GIVEN)].complete + sum(values[(s, AS_GIVEN)].failures.values())
+                < seeds
+            ):
+                missing.append(f"{s}: {n}/{seeds} seeds of the deck as given")
             continue
         limit = BAND_FRACTION * band_at[s]
         std = spread[s].std
@@ -325,8 +332,11 @@ def judge_measure(
             reasons.append(f"seed std at {s} {std:.3g} > {limit:.3g} (x{std / limit:.2g})")
     for c in checks:
         status = c.status
-        if status == "missing" or c.complete < seeds:
+        ran = values[(c.set, c.rung)]
+        if _ran(ran) < seeds:
             missing.append(f"{c.rung} at {c.set}: {c.complete}/{seeds} seeds")
+        elif status == "missing" or c.complete < seeds:
+            continue  # said by _run_problems
         elif status == "fail":
             reasons.append(
                 f"deviation {c.rung} at {c.set} {c.shown()} > {c.limit:.3g} "
@@ -359,6 +369,33 @@ def judge_measure(
     else:
         verdict.verdict = "qualifies"
     return verdict
+
+
+#: Ledger statuses of runs not (or not yet wholly) made: missing, not failed.
+NOT_RUN = ("pending", "running", "interrupted")
+
+
+def _ran(ran: SeedValues) -> int:
+    """Runs made: complete or failed."""
+    return ran.complete + sum(n for k, n in ran.failures.items() if k not in NOT_RUN)
+
+
+def _run_problems(measure: str, deck: str, set_name: str, ran: SeedValues, seeds: int):
+    """Why a deck's runs at a set cannot count: failures, or complete runs that gave no
+    number for the measure (a heap that did not form, a bed that did not flow); runs
+    not yet made are not a problem here but missing."""
+    problems = []
+    failed = {k: n for k, n in ran.failures.items() if k not in NOT_RUN}
+    if failed:
+        shown = ", ".join(f"{k} x{n}" for k, n in sorted(failed.items()))
+        problems.append(f"{deck} at {set_name}: runs failed ({shown})")
+    numbers = len(ran.measures.get(measure, []))
+    if ran.complete and numbers < ran.complete:
+        problems.append(
+            f"{deck} at {set_name}: {ran.complete - numbers} of {ran.complete} complete runs "
+            "gave no number"
+        )
+    return problems
 
 
 @dataclass(frozen=True)

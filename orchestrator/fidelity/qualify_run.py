@@ -203,7 +203,9 @@ class Qualification:
         for r in [AS_GIVEN, *(r.name for r in self.rungs)]:
             steps, wall = self.cost(r)
             found = [c for c in self.costs if c.rung == r]
-            complete = " / ".join(f"{c.complete}" for c in found)
+            complete = " / ".join(
+                f"{c.complete}" + (f" ({c.failures})" if c.failures else "") for c in found
+            )
             warned: Counter = Counter()
             for c in found:
                 warned.update(c.warnings)

@@ -340,3 +340,25 @@ def test_a_qualifying_deck_exits_0_and_one_that_does_not_exits_1(task, tmp_path)
     with contextlib.redirect_stderr(stderr):
         assert main([*args, "speeds"]) == 2
     assert "error: --knobs: 'speeds' is not a knob; allowed:" in stderr.getvalue()
+
+
+def test_failed_runs_and_runs_without_a_number_fail_the_verdict_not_wait_for_more():
+    found = values(
+        {
+            ("low", AS_GIVEN): seeds(22.0, 0.1),
+            ("high", AS_GIVEN): seeds(30.0, 0.1)[:3],
+            ("low", STIFFER.name): seeds(22.0, 0.1),
+            ("high", STIFFER.name): seeds(30.0, 0.1),
+        }
+    )
+    arched = found[("high", AS_GIVEN)]
+    found[("high", AS_GIVEN)] = SeedValues(3, {"engine_error": 2}, [], [], [], arched.measures)
+    no_heap = found[("low", STIFFER.name)]
+    found[("low", STIFFER.name)] = SeedValues(
+        5, {}, [], [], [], {"aor_deg": no_heap.measures["aor_deg"][:4]}
+    )
+    v = judge_measure("aor_deg", Band(1.0), found, [STIFFER], ["low", "high"], 5)
+    assert v.verdict == "does not qualify"
+    assert "as given at high: runs failed (engine_error x2)" in v.reasons
+    assert "youngs_modulus=2e+07 at low: 1 of 5 complete runs gave no number" in v.reasons
+    assert not any(r.startswith("missing") for r in v.reasons)
