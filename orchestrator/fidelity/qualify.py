@@ -215,11 +215,13 @@ class DeviationCheck:
 
     @property
     def seeds_to_resolve(self) -> int | None:
-        """Seeds per deck for 2 se to fall to the smaller of |dev| and half a band
-        (se ~ 1 / sqrt(n)), when unresolved."""
+        """When unresolved, the seeds per deck (se ~ 1 / sqrt(n)) at which 2 se falls to
+        |dev| (resolved from zero) or to the room under half a band (bounded inside),
+        whichever comes first, if the deviation stays as measured."""
         if self.status != "unresolved" or self.complete < 2:
             return None
-        target = max(abs(self.deviation), self.limit) / RESOLVE_SE
+        size = abs(self.deviation)
+        target = max(size, self.limit - size) / RESOLVE_SE
         return math.ceil(self.complete * (self.se / target) ** 2) if target > 0 else None
 
     def shown(self) -> str:

@@ -91,8 +91,9 @@ def test_each_failed_criterion_is_named_with_how_much_it_misses():
 def test_a_deviation_the_seeds_cannot_resolve_is_unresolved_not_a_pass():
     small_but_noisy = DeviationCheck("particles", "particles=1000", "low", 0.3, 0.4, 0.5, 5)
     assert small_but_noisy.status == "unresolved"  # 0.3 < 2 x 0.4, and 0.3 + 0.8 > 0.5
-    # 2 se must fall to 0.5: se 0.25, from 0.4 at 5 seeds: 5 x (0.4 / 0.25)^2 = 12.8
-    assert small_but_noisy.seeds_to_resolve == 13
+    # 2 se must fall to |dev| = 0.3 (before 0.5 - 0.3 = 0.2): se 0.15, from 0.4 at 5
+    # seeds: 5 x (0.4 / 0.15)^2 = 35.6
+    assert small_but_noisy.seeds_to_resolve == 36
     bounded = DeviationCheck("particles", "p", "low", 0.05, 0.1, 0.5, 5)
     assert bounded.status == "pass"  # |dev| + 2 se = 0.25 fits: the seeds bound it inside
     resolved_inside = DeviationCheck("particles", "p", "low", 0.45, 0.2, 0.5, 5)
