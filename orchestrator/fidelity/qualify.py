@@ -291,13 +291,13 @@ def judge_measure(
 ) -> MeasureVerdict:
     """The verdict of one measure from every (set, rung) -> seed values (module
     docstring); ``incomplete`` when a deck as given lacks seeds or a rung was not run."""
-    given = {s: values[(s, AS_GIVEN)].measures.get(measure, []) for s in sets}
+    given = {s: numbers(values[(s, AS_GIVEN)], measure) for s in sets}
     spread = {s: Spread.of(v) for s, v in given.items()}
     band_at = {s: band.at(spread[s].mean) for s in sets}
     checks = []
     for rung in rungs:
         for s in sets:
-            faithful = values[(s, rung.name)].measures.get(measure, [])
+            faithful = numbers(values[(s, rung.name)], measure)
             if faithful and given[s]:
                 d = Difference.of(given[s], faithful)
                 deviation, se = d.deviation, d.se
@@ -373,6 +373,15 @@ def judge_measure(
     return verdict
 
 
+def numbers(ran: SeedValues, measure: str) -> list[float]:
+    """The finite values of a measure (a heap that did not form reads NaN: no number)."""
+    return [
+        float(v)
+        for v in ran.measures.get(measure, [])
+        if not isinstance(v, bool) and math.isfinite(v)
+    ]
+
+
 #: Ledger statuses of runs not (or not yet wholly) made: missing, not failed.
 NOT_RUN = ("pending", "running", "interrupted")
 
@@ -391,10 +400,10 @@ def _run_problems(measure: str, deck: str, set_name: str, ran: SeedValues, seeds
     if failed:
         shown = ", ".join(f"{k} x{n}" for k, n in sorted(failed.items()))
         problems.append(f"{deck} at {set_name}: runs failed ({shown})")
-    numbers = len(ran.measures.get(measure, []))
-    if ran.complete and numbers < ran.complete:
+    found = len(numbers(ran, measure))
+    if ran.complete and found < ran.complete:
         problems.append(
-            f"{deck} at {set_name}: {ran.complete - numbers} of {ran.complete} complete runs "
+            f"{deck} at {set_name}: {ran.complete - found} of {ran.complete} complete runs "
             "gave no number"
         )
     return problems

@@ -356,7 +356,7 @@ def test_failed_runs_and_runs_without_a_number_fail_the_verdict_not_wait_for_mor
     found[("high", AS_GIVEN)] = SeedValues(3, {"engine_error": 2}, [], [], [], arched.measures)
     no_heap = found[("low", STIFFER.name)]
     found[("low", STIFFER.name)] = SeedValues(
-        5, {}, [], [], [], {"aor_deg": no_heap.measures["aor_deg"][:4]}
+        5, {}, [], [], [], {"aor_deg": [*no_heap.measures["aor_deg"][:4], math.nan]}
     )
     v = judge_measure("aor_deg", Band(1.0), found, [STIFFER], ["low", "high"], 5)
     assert v.verdict == "does not qualify"
