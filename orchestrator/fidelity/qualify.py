@@ -321,16 +321,12 @@ def judge_measure(
             reasons += _run_problems(measure, deck, s, values[(s, deck)], seeds)
     for s in sets:
         n = len(given[s])
-        if n < seeds:
-            if (
-                values[(s, AS_GIVEN)].complete + sum(values[(s, AS_GIVEN)].failures.values())
-                < seeds
-            ):
-                missing.append(f"{s}: {n}/{seeds} seeds of the deck as given")
+        if _ran(values[(s, AS_GIVEN)]) < seeds:
+            missing.append(f"{s}: {n}/{seeds} seeds of the deck as given")
             continue
         limit = BAND_FRACTION * band_at[s]
         std = spread[s].std
-        if std > limit:
+        if n >= 2 and std > limit:
             reasons.append(f"seed std at {s} {std:.3g} > {limit:.3g} (x{std / limit:.2g})")
     for c in checks:
         status = c.status

@@ -363,3 +363,22 @@ def test_failed_runs_and_runs_without_a_number_fail_the_verdict_not_wait_for_mor
     assert "as given at high: runs failed (engine_error x2)" in v.reasons
     assert "youngs_modulus=2e+07 at low: 1 of 5 complete runs gave no number" in v.reasons
     assert not any(r.startswith("missing") for r in v.reasons)
+
+
+def test_runs_not_yet_made_are_missing_and_the_seeds_that_gave_a_number_are_judged():
+    found = values(
+        {
+            ("low", AS_GIVEN): seeds(22.0, 0.1),
+            ("high", AS_GIVEN): [30.0, 33.0, math.nan, math.nan, 36.0],
+            ("low", STIFFER.name): [],
+            ("high", STIFFER.name): [],
+        }
+    )
+    found[("low", STIFFER.name)] = SeedValues(0, {"pending": 5}, [], [], [], {"aor_deg": []})
+    found[("high", STIFFER.name)] = SeedValues(0, {"interrupted": 5}, [], [], [], {"aor_deg": []})
+    v = judge_measure("aor_deg", Band(1.0), found, [STIFFER], ["low", "high"], 5)
+    assert "as given at high: 2 of 5 complete runs gave no number" in v.reasons
+    assert "seed std at high 3 > 0.5 (x6)" in v.reasons  # over the three numbers
+    assert "missing: youngs_modulus=2e+07 at low: 0/5 seeds" in v.reasons
+    assert "missing: youngs_modulus=2e+07 at high: 0/5 seeds" in v.reasons
+    assert not any("runs failed" in r for r in v.reasons)
