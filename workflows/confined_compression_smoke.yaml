@@ -1,5 +1,7 @@
 # Confined compression for CI: a cylinder 10 diameters across, ~1000 particles settled,
 # a piston pressed to 5 kPa at 0.02 m/s and pulled back; a few seconds on one core.
+# Its final frame's largest overlap was 4.98 % of a radius (E = 5e6 Pa, measured), a hair
+# under the 5 % of overlap_too_large: a stiffer piston load needs a stiffer material.
 schema_version: 1
 name: confined-compression-smoke
 engine: {executable: liggghts, timeout_s: 300}

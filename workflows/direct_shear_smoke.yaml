@@ -2,7 +2,10 @@
 # consolidated under 1, 2 and 3 kPa and sheared by 15 % of the width at 0.05 m/s.
 # Accepted warnings: width and height 8 d across (< 10). Three cells of ~600 particles keep
 # CI at seconds; at this size the friction angle scatters 36-50 deg between seeds (issue
-# 18), so this deck checks the physics of the test, not a calibration.
+# 18), so this deck checks the physics of the test, not a calibration. Accepted too:
+# overlap_too_large (16.2 % of a radius under the 3 kPa lid at E = 5e6 Pa, measured): the
+# tests check the yield locus's shape, not its values, and a stiffness that clears 5 %
+# (overlap ~ E^(-2/3): 3.5 % at 5e7 Pa) costs 3.2x the steps of every CI run here.
 schema_version: 1
 name: direct-shear-smoke
 engine: {executable: liggghts, timeout_s: 600}
