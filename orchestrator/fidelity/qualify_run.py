@@ -403,6 +403,9 @@ def plot_qualification(result: Qualification, path: Path) -> Path:
             ax.axhline(max(limits) / BAND_FRACTION, color="tab:red", ls=":", label="band")
         if plotted:
             ax.set_xscale("log")
+            low, high = ax.get_xlim()
+            ax.set_xlim(min(low, given_steps / 1.6), max(high, given_steps * 1.6))
+            ax.set_ylim(bottom=0.0)
         else:
             ax.text(0.5, 0.5, "nothing measured yet", ha="center", transform=ax.transAxes)
         ax.set_xlabel("cost [particle-steps]")
