@@ -34,10 +34,11 @@ def test_view_draws_the_final_frame_beside_it_by_default_and_prints_the_path(run
     written = run_dir / "final.png"
     assert capsys.readouterr().out.strip() == str(written)
     assert written.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    # the heap to scale: as wide against its height as the frame's particle centres
+    # the heap to scale: as wide against its height as the frame's spheres, edge to edge
     frame = read_dump(run_dir / FINAL_DUMP)
-    x, z = frame.positions[:, 0], frame.positions[:, 2]
-    assert side_view_ratio(written) == pytest.approx((np.ptp(x)) / np.ptp(z), rel=0.15)
+    x, z, r = frame.positions[:, 0], frame.positions[:, 2], frame.radii
+    width, height = np.ptp(np.r_[x - r, x + r]), np.ptp(np.r_[z - r, z + r])
+    assert side_view_ratio(written) == pytest.approx(width / height, rel=0.15)
 
 
 def test_view_writes_where_out_says(run_dir, tmp_path, capsys):
