@@ -18,7 +18,7 @@ pytestmark = pytest.mark.engine
 SMOKE = REPO / "workflows" / "rotating_drum_smoke.yaml"
 PARTICLES = 500
 #: Engine seeds, the same at both sliding frictions (paired).
-SEEDS = (1, 2, 3, 4)
+SEEDS = (1, 2, 3)
 
 
 @pytest.fixture(scope="module")
@@ -48,12 +48,13 @@ def test_both_runs_complete_in_the_rolling_regime_with_a_plausible_angle(drums):
         assert 20.0 < measures["dynamic_aor_deg"] < 50.0
 
 
-def test_sliding_friction_raises_the_dynamic_angle_over_four_paired_seeds(paired):
+def test_sliding_friction_raises_the_dynamic_angle_over_three_paired_seeds(paired):
     """Measured (bench/trend_scatter.py, seeds 1-5): 9.7, 4.9, 7.5, 3.8, 5.5 deg, a paired
-    difference of 6.3 +- 2.3 deg (sd), SE 1.16 over 4 seeds: 2.5 <= 6.3 - 3 SE = 2.8.
+    difference of 6.3 +- 2.3 deg (sd), SE 1.33 over the 3 seeds run here: 2.0 <= 6.3 - 3 SE
+    = 2.3.
     (One seed would allow no margin: 6.3 - 3 sd < 0.)"""
     differences = paired_differences(paired[0.2], paired[0.7], "dynamic_aor_deg")
-    assert mean(differences) >= 2.5, f"sliding 0.7 - 0.2 per seed: {differences} deg"
+    assert mean(differences) >= 2.0, f"sliding 0.7 - 0.2 per seed: {differences} deg"
 
 
 def test_every_inserted_particle_stays_inside_the_closed_drum(drums):

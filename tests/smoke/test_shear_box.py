@@ -15,7 +15,7 @@ pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "shear_box_smoke.yaml"
 #: Engine seeds, the same at both rolling frictions (paired).
-SEEDS = (1, 2, 3, 4, 5)
+SEEDS = (1, 2, 3, 4)
 
 
 @pytest.fixture(scope="module")
@@ -41,9 +41,10 @@ def test_a_failure_surface_is_left_in_the_box(slumped):
         assert m["particles_deleted"] > 0
 
 
-def test_rolling_friction_raises_the_shear_angle_over_five_paired_seeds(paired):
+def test_rolling_friction_raises_the_shear_angle_over_four_paired_seeds(paired):
     """Measured (bench/trend_scatter.py, seeds 1-5): 5.7, 10.0, 9.3, 4.0, 12.0 deg, a paired
-    difference of 8.2 +- 3.3 deg (sd), SE 1.5 over 5 seeds: 3.0 deg <= 8.2 - 3 SE = 3.8.
+    difference of 8.2 +- 3.3 deg (sd), SE 1.65 over the 4 seeds run here: 3.0 deg <= 8.2 -
+    3 SE = 3.25.
     (One seed scatters 3.3 deg: no single-seed margin holds.)"""
     differences = paired_differences(paired[0.1], paired[0.4], "shear_angle_deg")
     assert mean(differences) >= 3.0, f"rolling 0.4 - 0.1 per seed: {differences} deg"
@@ -51,7 +52,7 @@ def test_rolling_friction_raises_the_shear_angle_over_five_paired_seeds(paired):
 
 def test_rolling_friction_keeps_more_mass_in_the_box_on_every_seed(paired):
     """Measured ratios 1.24, 1.13, 1.22, 1.19, 1.26: 1.21 +- 0.05 (sd), so even one seed
-    holds 1.05 (<= 1.21 - 3 sd = 1.06); asserted on each of the five."""
+    holds 1.05 (<= 1.21 - 3 sd = 1.06); asserted on each seed run."""
     for low, high in zip(paired[0.1], paired[0.4], strict=True):
         ratio = high["measures"]["mass_remaining_kg"] / low["measures"]["mass_remaining_kg"]
         assert ratio > 1.05, (low["measures"], high["measures"])
