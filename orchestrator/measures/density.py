@@ -98,11 +98,23 @@ def core_packing_fraction(
         for lo, hi in zip(core[0::2], core[1::2], strict=True)
     ]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    k = min(neighbours, len(frame))
-    distance, index = cKDTree(frame.positions).query(grid, k=k)
-    distance = distance.reshape(len(grid), k)
-    index = index.reshape(len(grid), k)
-    solid = np.any(distance < frame.radii[index], axis=1)
+    tree = cKDTree(frame.positions)
+    largest = float(np.max(frame.radii))
+    nearest, index = tree.query(grid, k=1, distance_upper_bound=largest)
+    found = np.isfinite(nearest)
+    solid = np.zeros(len(grid), dtype=bool)
+    solid[found] = nearest[found] < frame.radii[index[found]]
+    # Only a point outside its nearest sphere but within the largest radius of a centre
+    # can lie in a farther, larger sphere: ask those (none when the spheres are alike).
+    unsure = found & ~solid & (nearest < largest)
+    if unsure.any() and float(np.min(frame.radii)) < largest:
+        k = min(neighbours, len(frame))
+        distance, near = tree.query(grid[unsure], k=k, distance_upper_bound=largest)
+        distance = distance.reshape(-1, k)
+        near = near.reshape(-1, k)
+        hit = np.isfinite(distance)
+        radii = np.where(hit, frame.radii[np.where(hit, near, 0)], 0.0)
+        solid[unsure] = np.any(hit & (distance < radii), axis=1)
     return float(solid.mean())
 
 
