@@ -17,7 +17,8 @@ youngs_modulus     5e6, 2e7, 1e8 Pa (5e6 is the engine's minimum)              1
 timestep_fraction  0.1, 0.2, 0.3 of the Rayleigh time                          0.1
 settle_velocity    0.002, 0.005, 0.02 m/s (RMS translational)                  0.002
 speed              0.5, 1, 2 x every geometry field named ``*_speed``          0.5 x
-                   (lift, piston, shear speeds), scaled together
+                   (lift, piston, shear speeds), scaled together; only when
+                   ``fidelity_ladder.knobs`` names it (a test condition)
 coarse_graining    ``fidelity.particle_scale`` coarse graining by 1, 1.3, 1.6  1
                    (radii x factor, rig kept: 1, 0.46, 0.24 x the particles)
 =================  ==========================================================  =========
@@ -49,6 +50,10 @@ DEFAULT_LADDERS: dict[str, tuple[tuple[float, ...], str]] = {
     "speed": ((0.5, 1.0, 2.0), "min"),
     "coarse_graining": ((1.0, 1.3, 1.6), "min"),
 }
+#: The knobs a default ladder runs: the numerical ones. A rig speed that a lab protocol
+#: fixes (lift, drum, shear, piston speed) is a test condition, not a fidelity: it runs
+#: only when ``fidelity_ladder.knobs`` names ``speed``.
+DEFAULT_KNOBS = tuple(knob for knob in DEFAULT_LADDERS if knob != "speed")
 #: The rung that runs every knob's recommendation together.
 COMBINED = "combined"
 
@@ -128,7 +133,7 @@ def default_rungs(workflow: Workflow, label: str, knobs: list[str] | None = None
     config = workflow.experiment(label)
     geometry = get_experiment(config.kind).Geometry.model_validate(config.geometry)
     rungs: list[Rung] = []
-    for knob in knobs or list(DEFAULT_LADDERS):
+    for knob in knobs or list(DEFAULT_KNOBS):
         values, faithful = DEFAULT_LADDERS[knob]
         found = _knob_points(knob, values, geometry)
         if found is None:

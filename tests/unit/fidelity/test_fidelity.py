@@ -114,22 +114,26 @@ def test_default_ladders_scale_the_workflows_own_values():
         "youngs_modulus",
         "timestep_fraction",
         "settle_velocity",
-        "speed",
         "coarse_graining",
     ]
     assert [r.value for r in by_knob["particles"]] == [200, 400, 800]
     assert [r.value for r in by_knob["coarse_graining"]] == [1.0, 1.3, 1.6]
     assert [r.value for r in by_knob["youngs_modulus"]] == [5e6, 2e7, 1e8]
-    assert [r.value for r in by_knob["speed"]] == pytest.approx([0.0125, 0.025, 0.05])
     faithful = {k: next(r.value for r in v if r.reference) for k, v in by_knob.items()}
     assert faithful == {
         "particles": 800,
         "youngs_modulus": 1e8,
         "timestep_fraction": 0.1,
         "settle_velocity": 0.002,
-        "speed": 0.0125,
         "coarse_graining": 1.0,
     }
+
+
+def test_a_rig_speed_is_a_test_condition_laddered_only_when_asked():
+    wf = load_workflow(data())
+    speed = default_rungs(wf, "lifting_cylinder", ["speed"])
+    assert [r.value for r in speed] == pytest.approx([0.0125, 0.025, 0.05])
+    assert next(r.value for r in speed if r.reference) == pytest.approx(0.0125)
 
 
 def test_coarse_graining_rungs_keep_the_rig_and_its_first_rung_is_the_workflow_as_given():
