@@ -8,6 +8,7 @@ An output folder (``--out``, or ``output.dir`` of the workflow) holds::
         inputs.json spec.json render.json deck.in *.stl   immutable inputs
         log.liggghts engine.stdout engine.stderr final.dump result.json   outputs
         final.vtp                the final frame for ParaView (every complete run)
+        final_<mesh>_<step>.stl, final_<mesh>.vtp   each rig mesh where the run left it
         paraview/<dump>.pvd, paraview/<dump>/<step>.vtp   a deck's dump series
                                  (output.keep_dumps: all)
     calibration/             calibration.json workflow.json calibration.png ...
@@ -77,6 +78,36 @@ RIG_FRAME_SUFFIX = ".rig.stl"
 def rig_frame_pattern(series: str, mesh: str) -> str:
     """The ``dump mesh/stl`` file name of a rig mesh's frames in a dump series."""
     return f"{series}_{mesh}_*{RIG_FRAME_SUFFIX}"
+
+
+#: The rig at the end of a run, for ParaView beside ``final.vtp``: each rig mesh the scene
+#: still holds at its end, and a mesh removed before the end (the lifted cylinder) at its
+#: last position, as ``final_<mesh>_<step>.stl`` (``write_dump mesh/stl`` needs the ``*``
+#: and puts the step there) and as ``final_<mesh>.vtp``. The input ``<mesh>.stl`` files
+#: are the rig where the deck reads it, before it moves.
+FINAL_RIG_PREFIX = "final_"
+FINAL_RIG_STL_SUFFIX = ".stl"
+FINAL_RIG_VTP_SUFFIX = ".vtp"
+
+
+def final_rig_pattern(mesh: str) -> str:
+    """The ``write_dump mesh/stl`` file name of a rig mesh at the end of a run."""
+    return f"{FINAL_RIG_PREFIX}{mesh}_*{FINAL_RIG_STL_SUFFIX}"
+
+
+def final_rig_vtp(run_dir: Path, mesh: str) -> Path:
+    """The ParaView file of a rig mesh at the end of a run."""
+    return Path(run_dir) / f"{FINAL_RIG_PREFIX}{mesh}{FINAL_RIG_VTP_SUFFIX}"
+
+
+def is_final_rig(name: str) -> bool:
+    """Whether a run folder's file ``name`` is a rig mesh at the end of the run."""
+    if not name.startswith(FINAL_RIG_PREFIX):
+        return False
+    if name.endswith(FINAL_RIG_VTP_SUFFIX):
+        return True
+    mesh, _, step = name[len(FINAL_RIG_PREFIX) :].removesuffix(FINAL_RIG_STL_SUFFIX).rpartition("_")
+    return name.endswith(FINAL_RIG_STL_SUFFIX) and bool(mesh) and step.isdigit()
 
 
 def series_files(run_dir: Path, dump_stem: str, steps) -> tuple[Path, list[Path]]:

@@ -143,6 +143,49 @@ def read_vtp_points(path: str | Path) -> np.ndarray:
     return vtk_to_numpy(points.GetData()).astype(float)
 
 
+def read_stl_triangles(path: str | Path) -> np.ndarray:
+    """The triangles of an STL file in file order, (n, 3, 3): n triangles of 3 corners.
+
+    Corners are not merged, so that two STL files of one mesh (an input and LIGGGHTS's
+    ``dump mesh/stl`` of it after a move) compare triangle by triangle."""
+    from vtkmodules.vtkIOGeometry import vtkSTLReader
+
+    reader = vtkSTLReader()
+    reader.SetFileName(str(path))
+    reader.MergingOff()
+    reader.Update()
+    triangles = _triangles(reader.GetOutput())
+    if len(triangles) == 0:
+        raise ReadError(f"STL file {path} holds no triangles", Path(path))
+    return triangles
+
+
+def read_vtp_triangles(path: str | Path) -> np.ndarray:
+    """The triangles of a VTK XML PolyData file in cell order, (n, 3, 3)."""
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+
+    reader = vtkXMLPolyDataReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    triangles = _triangles(reader.GetOutput())
+    if len(triangles) == 0:
+        raise ReadError(f"{path} holds no triangles", Path(path))
+    return triangles
+
+
+def _triangles(poly) -> np.ndarray:
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    if poly is None or poly.GetPoints() is None or poly.GetPolys().GetNumberOfCells() == 0:
+        return np.empty((0, 3, 3))
+    points = vtk_to_numpy(poly.GetPoints().GetData()).astype(float)
+    polys = poly.GetPolys()
+    offsets = vtk_to_numpy(polys.GetOffsetsArray())
+    if np.any(np.diff(offsets) != 3):
+        raise ReadError("the mesh has cells that are not triangles")
+    return points[vtk_to_numpy(polys.GetConnectivityArray()).reshape(-1, 3)]
+
+
 def write_pvd(entries, path: str | Path) -> Path:
     """A ParaView collection: ``entries`` are (time in s, file) or (time in s, file, part)
     tuples (part 0 the particles, 1 on the rig meshes), files written relative to the

@@ -22,7 +22,7 @@ from orchestrator.experiments.base import Scene, modelled_spec, steps
 from orchestrator.inputs.derived import GRAVITY, particle_volume_of, timestep
 from orchestrator.inputs.parameters import PARAMETERS
 from orchestrator.inputs.psd import scale_sizes
-from orchestrator.layout import DECK_NAME, FINAL_DUMP, RIG_FRAME_SUFFIX
+from orchestrator.layout import DECK_NAME, FINAL_DUMP, RIG_FRAME_SUFFIX, final_rig_pattern
 from orchestrator.seeds import engine_seeds
 
 if TYPE_CHECKING:
@@ -335,6 +335,7 @@ def render_text(spec: RunSpec) -> tuple[str, Scene, float]:
         "max_timestep_fraction": f.max_timestep_fraction,
         "final_dump": FINAL_DUMP,
         "rig_frame_suffix": RIG_FRAME_SUFFIX,
+        "final_rig_pattern": final_rig_pattern,
         "experiment": spec.experiment,
         **scene.variables,
     }

@@ -5,8 +5,11 @@ that also dumps a moving rig mesh beside a series (``<series>_<mesh>_<step>.rig.
 templates' ``series`` macro) gets each mesh frame as a part of the same collection, so
 the rig moves with the particles.
 
-The rig meshes at their start position need nothing: the run folder holds them as STL,
-which ParaView opens as they are.
+The rig at the end of a run: the deck writes each mesh where the run left it
+(``final_<mesh>_<step>.stl``, templates' ``final_rig`` macro; a mesh removed before the
+end, such as the lifted cylinder, at its last position), and ``write_final_rig`` turns each
+into ``final_<mesh>.vtp`` beside ``final.vtp``. The input ``<mesh>.stl`` files are the rig
+where the deck reads it, before anything moves.
 """
 
 from __future__ import annotations
@@ -15,13 +18,39 @@ from pathlib import Path
 
 from orchestrator.io.dump import read_dump, read_dump_frames
 from orchestrator.io.vtk import stl_to_vtp, write_pvd, write_vtp
-from orchestrator.layout import FINAL_DUMP, FINAL_VTP, RIG_FRAME_SUFFIX, series_files
+from orchestrator.layout import (
+    FINAL_DUMP,
+    FINAL_RIG_PREFIX,
+    FINAL_RIG_STL_SUFFIX,
+    FINAL_VTP,
+    RIG_FRAME_SUFFIX,
+    final_rig_vtp,
+    series_files,
+)
 
 
 def write_final_vtp(run_dir: Path) -> Path:
     """``final.vtp`` from the run's ``final.dump``."""
     run_dir = Path(run_dir)
     return write_vtp(read_dump(run_dir / FINAL_DUMP), run_dir / FINAL_VTP)
+
+
+def final_rig(run_dir: Path) -> dict[str, Path]:
+    """mesh -> its STL at the end of the run (the latest step if a mesh was written twice)."""
+    found: dict[str, tuple[int, Path]] = {}
+    for path in Path(run_dir).glob(f"{FINAL_RIG_PREFIX}*{FINAL_RIG_STL_SUFFIX}"):
+        stem = path.name[len(FINAL_RIG_PREFIX) : -len(FINAL_RIG_STL_SUFFIX)]
+        mesh, _, step = stem.rpartition("_")
+        if mesh and step.isdigit() and int(step) >= found.get(mesh, (-1, path))[0]:
+            found[mesh] = (int(step), path)
+    return {mesh: path for mesh, (_, path) in sorted(found.items())}
+
+
+def write_final_rig(run_dir: Path) -> list[Path]:
+    """``final_<mesh>.vtp`` of every rig mesh the deck wrote at the end of the run."""
+    return [
+        stl_to_vtp(stl, final_rig_vtp(run_dir, mesh)) for mesh, stl in final_rig(run_dir).items()
+    ]
 
 
 def write_series(run_dir: Path, timestep_s: float) -> list[Path]:

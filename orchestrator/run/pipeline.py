@@ -18,11 +18,11 @@ from typing import Any
 from orchestrator.errors import Error, SimulationError
 from orchestrator.experiments import get_experiment
 from orchestrator.inputs.parameters import parameter_values
-from orchestrator.layout import FINAL_DUMP, FINAL_VTP, RUN_RESULT_NAME, SPEC_NAME
+from orchestrator.layout import FINAL_DUMP, FINAL_VTP, RUN_RESULT_NAME, SPEC_NAME, is_final_rig
 from orchestrator.run.checks import final_frame_checks
 from orchestrator.run.deck import RenderedDeck, render
 from orchestrator.run.engine import Progress, run_engine
-from orchestrator.run.paraview import write_final_vtp
+from orchestrator.run.paraview import write_final_rig, write_final_vtp
 from orchestrator.run.runspec import RunSpec
 
 log = logging.getLogger(__name__)
@@ -132,6 +132,11 @@ def execute(
     except (Error, OSError) as exc:  # the measures stand; ParaView output is a convenience
         result.warnings.append(f"no {FINAL_VTP} for ParaView: {exc}")
         log.warning("%s: no %s: %s", spec.label, FINAL_VTP, exc)
+    try:
+        write_final_rig(run_dir)
+    except (Error, OSError) as exc:
+        result.warnings.append(f"no rig at the end for ParaView: {exc}")
+        log.warning("%s: no rig at the end for ParaView: %s", spec.label, exc)
     result.status = "complete"
     write_result(run_dir, result)
     return result
@@ -142,6 +147,9 @@ def clear_outputs(run_dir: Path) -> None:
     run does not write can be measured or reported as its own."""
     for name in (FINAL_DUMP, FINAL_VTP, RUN_RESULT_NAME):
         (Path(run_dir) / name).unlink(missing_ok=True)
+    for file in Path(run_dir).iterdir() if Path(run_dir).is_dir() else []:
+        if is_final_rig(file.name):
+            file.unlink()
 
 
 def _check_fresh(dump: Path, started: float) -> None:

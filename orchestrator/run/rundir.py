@@ -37,6 +37,7 @@ from orchestrator.layout import (
     SPEC_NAME,
     STDERR_NAME,
     STDOUT_NAME,
+    is_final_rig,
 )
 from orchestrator.run.deck import RenderedDeck, render
 from orchestrator.run.runspec import content_id
@@ -170,7 +171,8 @@ class RunDir:
                 entry.unlink()
 
     def prune_dumps(self, keep_dumps: str) -> int:
-        """Delete every dump frame but the final one (``keep_dumps: final``); bytes freed."""
+        """Delete every dump frame but the final one and the rig at the end (``final.vtp``,
+        ``final_<mesh>.vtp``; ``keep_dumps: final``); bytes freed."""
         if keep_dumps == "all":
             return 0
         keep = self.inputs() | {
@@ -183,7 +185,8 @@ class RunDir:
         }
         freed = 0
         for file in self.path.rglob("*"):
-            if file.is_file() and file.name not in keep and _is_dump(file):
+            final_rig = file.parent == self.path and is_final_rig(file.name)
+            if file.is_file() and file.name not in keep and _is_dump(file) and not final_rig:
                 freed += file.stat().st_size
                 file.unlink()
         return freed
