@@ -1,5 +1,6 @@
 """Confined compression on the real engine: stiffness follows the particles' modulus."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -7,6 +8,8 @@ import pytest
 
 from orchestrator.io.dump import read_dump
 from orchestrator.io.series import read_series
+from orchestrator.io.vtk import read_stl_triangles, read_vtp_triangles
+from orchestrator.layout import RENDER_NAME, final_rig_vtp
 from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
 from orchestrator.workflow.load import load_workflow
@@ -72,3 +75,31 @@ def test_every_particle_stays_in_the_cylinder_under_the_piston(tests_by_modulus)
         rho = np.hypot(frame.positions[:, 0], frame.positions[:, 1])
         assert rho.max() < 10 * frame.radii.max()
         assert frame.positions[:, 2].min() > 0
+
+
+def test_the_piston_at_the_end_is_where_the_unloading_left_it(tests_by_modulus):
+    """final_piston.vtp is the input piston.stl translated rigidly along the axis to its
+    start (bed height + clearance) less the travel of the series' last sample; it rose a
+    little more after that sample (at most one sample's travel), and it rests on the
+    unloaded bed. The cylinder stands where it was."""
+    _, scene, _ = render_text(build_specs(load_workflow(SMOKE))[0])
+    v = scene.variables
+    for entry in tests_by_modulus.values():
+        run_dir = Path(entry["run_dir"])
+        dt = json.loads((run_dir / RENDER_NAME).read_text())["timestep"]
+        start = read_stl_triangles(run_dir / v["piston_file"])
+        moves = (read_vtp_triangles(final_rig_vtp(run_dir, "piston")) - start).reshape(-1, 3)
+        lift = moves[0, 2]
+        # rigid and along z, to the 6 significant digits of the dump (x, y up to 0.03 m)
+        assert np.abs(moves - [0.0, 0.0, lift]).max() < 1e-6
+        series = read_series(run_dir / v["series_file"])
+        at_last_sample = series["bed_height"][-1] + v["piston_clearance"] - series["travel"][-1]
+        one_sample = v["piston_speed"] * v["sample_steps"] * dt
+        assert -1e-6 <= lift - at_last_sample <= one_sample + 1e-6, (lift, at_last_sample)
+        assert series["travel"].max() - series["travel"][-1] > 10 * one_sample  # it came back
+        frame = read_dump(run_dir / "final.dump")
+        top = (frame.positions[:, 2] + frame.radii).max()
+        assert abs(lift - top) < 0.25 * frame.radii.max(), (lift, top)
+        cylinder = read_stl_triangles(run_dir / v["cylinder_file"])
+        end = read_vtp_triangles(final_rig_vtp(run_dir, "cylinder"))
+        assert np.abs(end - cylinder).max() < 1e-6

@@ -1,11 +1,15 @@
 """Direct shear on the real engine: friction angle and cohesion respond to the contacts."""
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from orchestrator.io.dump import read_dump
+from orchestrator.io.series import read_series
+from orchestrator.io.vtk import read_stl_triangles, read_vtp_triangles
+from orchestrator.layout import RENDER_NAME, final_rig_vtp
 from orchestrator.run.deck import render_text
 from orchestrator.run.runspec import build_specs
 from orchestrator.workflow.load import load_workflow
@@ -65,3 +69,48 @@ def test_every_particle_stays_in_its_cell(boxes):
             inside = (y > cell["yband_lo"]) & (y < cell["yband_hi"])
             assert inside.sum() == scene.variables["particles"]
         assert frame.positions[:, 2].min() > 0
+
+
+def translation(run_dir: Path, mesh: str) -> np.ndarray:
+    """How far ``mesh`` moved from its input STL to final_<mesh>.vtp, corner by corner."""
+    start = read_stl_triangles(run_dir / f"{mesh}.stl")
+    end = read_vtp_triangles(final_rig_vtp(run_dir, mesh))
+    assert end.shape == start.shape, mesh
+    return (end - start).reshape(-1, 3)
+
+
+def assert_moved_by(moves: np.ndarray, by) -> None:
+    """Every corner moved by ``by`` (m), to the 6 significant digits of the dump."""
+    assert np.abs(moves - np.asarray(by)).max() < 1e-6, (moves.min(axis=0), moves.max(axis=0))
+
+
+def test_the_rig_at_the_end_stands_where_the_shear_and_the_servo_left_it(boxes):
+    """final_<mesh>.vtp: each lower half (box and flange) translated rigidly by
+    -shear_speed * shear time along x, the upper half where it stood, and each lid lifted
+    rigidly onto its sample, at the height the servo reported at the last sample (within
+    what vel_max allows over one sample), resting on the top particles of its cell."""
+    _, scene, _ = render_text(build_specs(load_workflow(SMOKE))[0])
+    v = scene.variables
+    for entry in boxes.values():
+        run_dir = Path(entry["run_dir"])
+        dt = json.loads((run_dir / RENDER_NAME).read_text())["timestep"]
+        travel = v["shear_speed"] * v["shear_steps"] * dt
+        assert travel > 0.005  # 6 mm: far above the 6 significant digits of the dump
+        series = read_series(run_dir / v["series_file"])
+        frame = read_dump(run_dir / "final.dump")
+        for cell in v["cells"]:
+            k = cell["index"]
+            for mesh in (f"lower_{k}", f"lower_flange_{k}"):
+                assert_moved_by(translation(run_dir, mesh), [-travel, 0.0, 0.0])
+            assert_moved_by(translation(run_dir, f"upper_flange_{k}"), [0.0, 0.0, 0.0])
+            lift = translation(run_dir, f"lid_{k}")
+            assert_moved_by(lift, [0.0, 0.0, lift[0, 2]])  # rigid, vertical
+            servo_step = v["servo_speed"] * v["sample_steps"] * dt
+            assert abs(lift[0, 2] - series[f"lid_{k}"][-1]) <= servo_step + 1e-6
+            in_cell = (frame.positions[:, 1] > cell["yband_lo"]) & (
+                frame.positions[:, 1] < cell["yband_hi"]
+            )
+            top = (frame.positions[in_cell, 2] + frame.radii[in_cell]).max()
+            # Pressed into the top particles (measured 0.10-0.14 r deep), not floating.
+            assert abs(lift[0, 2] - top) < 0.5 * frame.radii.max(), (k, lift[0, 2], top)
+        assert_moved_by(translation(run_dir, "upper"), [0.0, 0.0, 0.0])

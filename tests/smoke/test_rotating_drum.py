@@ -1,5 +1,6 @@
 """The rotating-drum test on the real engine: a thin drum with 500 particles."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,11 @@ import yaml
 from orchestrator.io.dump import read_dump_frames
 from orchestrator.io.enginelog import parse_log
 from orchestrator.io.series import read_series
-from orchestrator.layout import LOG_NAME
+from orchestrator.io.vtk import read_stl_triangles, read_vtp_triangles
+from orchestrator.layout import LOG_NAME, RENDER_NAME, final_rig_vtp
+from orchestrator.run.deck import render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import mean, paired_differences, run_paired
 
@@ -82,3 +87,32 @@ def test_the_measured_frames_show_a_turning_bed_with_a_flat_surface(drums):
         assert abs(abs(tilt) - entry["measures"]["dynamic_aor_deg"]) < 4.0
         speeds = [np.linalg.norm(f.velocities, axis=1).mean() for f in frames]
         assert min(speeds) > 0.01
+
+
+def about_y(points: np.ndarray, angle: float) -> np.ndarray:
+    """``points`` turned by ``angle`` (rad) about the y axis, right-handed."""
+    c, s = np.cos(angle), np.sin(angle)
+    x, y, z = points[..., 0], points[..., 1], points[..., 2]
+    return np.stack([c * x + s * z, y, -s * x + c * z], axis=-1)
+
+
+def test_the_drum_at_the_end_has_turned_by_omega_t_from_its_start(drums):
+    """final_drum.vtp (the engine's dump mesh/stl of the drum after the last step) is the
+    input drum.stl turned about the axis by omega * (spin-up + measured time), triangle
+    by triangle: the rig stands where the particles of final.vtp saw it."""
+    _, scene, _ = render_text(build_specs(load_workflow(SMOKE))[0])
+    v = scene.variables
+    for entry in drums.values():
+        run_dir = Path(entry["run_dir"])
+        dt = json.loads((run_dir / RENDER_NAME).read_text())["timestep"]
+        angle = v["angular_velocity"] * (v["spin_up_steps"] + v["measure_steps"]) * dt
+        start = read_stl_triangles(run_dir / v["mesh_file"])
+        end = read_vtp_triangles(final_rig_vtp(run_dir, "drum"))
+        assert end.shape == start.shape
+        # The dump writes 6 significant digits: 1e-6 m is 2e-5 rad at the drum's radius.
+        assert np.abs(end - about_y(start, angle)).max() < 1e-6
+        assert np.abs(end - start).max() > 0.1 * v["drum_radius"]  # it did turn
+        rim = np.hypot(start[..., 0], start[..., 2]) > 0.5 * v["drum_radius"]
+        turned = np.arctan2(end[..., 0], end[..., 2]) - np.arctan2(start[..., 0], start[..., 2])
+        turned = np.degrees(np.angle(np.exp(1j * turned[rim])))
+        assert np.abs(turned - np.degrees(angle)).max() < 1e-3, (turned.mean(), angle)
