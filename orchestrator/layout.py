@@ -88,6 +88,8 @@ def rig_frame_pattern(series: str, mesh: str) -> str:
 FINAL_RIG_PREFIX = "final_"
 FINAL_RIG_STL_SUFFIX = ".stl"
 FINAL_RIG_VTP_SUFFIX = ".vtp"
+#: Those files as a message names them.
+FINAL_RIG_VTP_NAMES = f"{FINAL_RIG_PREFIX}<mesh>{FINAL_RIG_VTP_SUFFIX}"
 
 
 def final_rig_pattern(mesh: str) -> str:

@@ -12,7 +12,13 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from orchestrator.layout import FINAL_VTP, RUN_RESULT_NAME, ledger_path, run_dir
+from orchestrator.layout import (
+    FINAL_RIG_VTP_NAMES,
+    FINAL_VTP,
+    RUN_RESULT_NAME,
+    ledger_path,
+    run_dir,
+)
 from orchestrator.sweep.ledger import Ledger
 
 #: kind -> (pattern that recognises its sentence, what it means for the reader).
@@ -51,8 +57,8 @@ KINDS: dict[str, tuple[re.Pattern, str]] = {
     ),
     "cost": (re.compile(r"^cost: "), "long predicted engine time"),
     "no_paraview_output": (
-        re.compile(rf"^no {re.escape(FINAL_VTP)}\b"),
-        f"no {FINAL_VTP} written",
+        re.compile(rf"^no ({re.escape(FINAL_VTP)}|{re.escape(FINAL_RIG_VTP_NAMES)}) for ParaView"),
+        f"no {FINAL_VTP} or no {FINAL_RIG_VTP_NAMES} written",
     ),
 }
 OTHER = "other"

@@ -18,7 +18,14 @@ from typing import Any
 from orchestrator.errors import Error, SimulationError
 from orchestrator.experiments import get_experiment
 from orchestrator.inputs.parameters import parameter_values
-from orchestrator.layout import FINAL_DUMP, FINAL_VTP, RUN_RESULT_NAME, SPEC_NAME, is_final_rig
+from orchestrator.layout import (
+    FINAL_DUMP,
+    FINAL_RIG_VTP_NAMES,
+    FINAL_VTP,
+    RUN_RESULT_NAME,
+    SPEC_NAME,
+    is_final_rig,
+)
 from orchestrator.run.checks import final_frame_checks
 from orchestrator.run.deck import RenderedDeck, render
 from orchestrator.run.engine import Progress, run_engine
@@ -135,8 +142,8 @@ def execute(
     try:
         write_final_rig(run_dir)
     except (Error, OSError) as exc:
-        result.warnings.append(f"no rig at the end for ParaView: {exc}")
-        log.warning("%s: no rig at the end for ParaView: %s", spec.label, exc)
+        result.warnings.append(f"no {FINAL_RIG_VTP_NAMES} for ParaView: {exc}")
+        log.warning("%s: no %s: %s", spec.label, FINAL_RIG_VTP_NAMES, exc)
     result.status = "complete"
     write_result(run_dir, result)
     return result

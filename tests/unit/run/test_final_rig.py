@@ -185,3 +185,17 @@ def test_a_mesh_with_cells_other_than_triangles_is_refused(tmp_path):
     writer.Write()
     with pytest.raises(ReadError, match="not triangles"):
         read_vtp_triangles(tmp_path / "quad.vtp")
+
+
+def test_a_rig_that_cannot_be_converted_is_a_paraview_warning_of_its_kind(tmp_path):
+    """The run's pipeline catches the library's errors (Error, OSError) and keeps the
+    measures; the report counts the sentence with the missing final.vtp."""
+    from orchestrator.errors import Error
+    from orchestrator.layout import FINAL_RIG_VTP_NAMES
+    from orchestrator.report.run_warnings import warning_kind
+    from orchestrator.run.paraview import write_final_rig
+
+    (tmp_path / "final_drum_10.stl").write_text("solid LIGGGHTS_STL_EXPORT\nendsolid\n")
+    with pytest.raises(Error, match="no triangles"):
+        write_final_rig(tmp_path)
+    assert warning_kind(f"no {FINAL_RIG_VTP_NAMES} for ParaView: x") == "no_paraview_output"
