@@ -1,11 +1,17 @@
 """The lifting-cylinder test on the real engine, reduced to 500 particles."""
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from orchestrator.io.dump import read_dump
+from orchestrator.io.vtk import read_stl_triangles, read_vtp_triangles
+from orchestrator.layout import RENDER_NAME, final_rig_vtp
+from orchestrator.run.deck import render_text
+from orchestrator.run.runspec import build_specs
+from orchestrator.workflow.load import load_workflow
 from tests.conftest import REPO
 from tests.smoke.cli_run import mean, paired_differences, run_paired
 
@@ -62,3 +68,20 @@ def test_the_cylinder_was_lifted_the_material_spread_beyond_it(heaps):
         cylinder_radius = 0.0205
         assert (spread > cylinder_radius + 0.0025).mean() > 0.2
         assert entry["measures"]["heap_radius_m"] > cylinder_radius
+
+
+def test_the_cylinder_is_written_at_the_top_of_its_lift_before_it_is_removed(heaps):
+    """final_cylinder.vtp, the cylinder where the deck removes it: the input cylinder.stl
+    lifted rigidly by lift_speed * lift time (the lift distance), and kept although a run
+    keeps only its final frame by default."""
+    _, scene, _ = render_text(build_specs(load_workflow(SMOKE))[0])
+    v = scene.variables
+    for entry in heaps.values():
+        run_dir = Path(entry["run_dir"])
+        dt = json.loads((run_dir / RENDER_NAME).read_text())["timestep"]
+        lift = v["lift_speed"] * v["lift_steps"] * dt
+        assert lift == pytest.approx(v["lift_distance"], rel=0.01)
+        start = read_stl_triangles(run_dir / v["mesh_file"])
+        moves = (read_vtp_triangles(final_rig_vtp(run_dir, "cylinder")) - start).reshape(-1, 3)
+        assert np.abs(moves - [0.0, 0.0, lift]).max() < 1e-6, (moves.min(0), moves.max(0))
+        assert not list(run_dir.glob("lift_cylinder_*"))  # the lift's frames were pruned
