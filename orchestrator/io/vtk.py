@@ -147,7 +147,10 @@ def read_stl_triangles(path: str | Path) -> np.ndarray:
     """The triangles of an STL file in file order, (n, 3, 3): n triangles of 3 corners.
 
     Corners are not merged, so that two STL files of one mesh (an input and LIGGGHTS's
-    ``dump mesh/stl`` of it after a move) compare triangle by triangle."""
+    ``dump mesh/stl`` of it after a move) compare triangle by triangle: a single-process
+    run dumps the triangles in the input's order (measured: drum, piston, shear boxes,
+    cylinder); over several MPI ranks the dump gathers them rank by rank, the same
+    triangles in another order (measured: 128 of 128 on 2 ranks)."""
     from vtkmodules.vtkIOGeometry import vtkSTLReader
 
     reader = vtkSTLReader()
