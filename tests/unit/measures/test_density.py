@@ -89,7 +89,10 @@ def test_core_fraction_of_mixed_sizes_counts_every_sphere_a_point_is_in():
     frame = ParticleFrame.from_arrays(centres, radii)
     core = (0.004, 0.016, 0.004, 0.016, 0.004, 0.016)
     spacing = 2 * 0.001 / 6
-    axes = [np.arange(lo + spacing / 2, hi, spacing) for lo, hi in zip(core[::2], core[1::2], strict=True)]
+    axes = [
+        np.arange(lo + spacing / 2, hi, spacing)
+        for lo, hi in zip(core[::2], core[1::2], strict=True)
+    ]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     inside = np.linalg.norm(grid[:, None] - centres[None], axis=2) < radii[None]
     expected = float(inside.any(axis=1).mean())
