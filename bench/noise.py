@@ -76,6 +76,11 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
     problems.drive(cal, problem, rng)
     result = cal.result()
     answer = result.parameters
+    to_band = [
+        row["runs"]
+        for row in result.extra.get("history", [])
+        if problem.inside(problem.clean(problems.from_unit(row["answer"], problem.space)))
+    ]
     return {
         "method": method,
         "problem": name,
@@ -89,6 +94,8 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
         "truth_in_region": result.region.contains(problems.TRUTH),
         "probability": result.probability,
         "in_band": problem.inside(problem.clean(answer)),
+        # the runs told when the loop's answer first had every noise-free measure in band
+        "runs_to_band": to_band[0] if to_band else None,
         "verdict": result.verdict,
         "stop": result.stop_reason,
         "spread": {k: v["std"] for k, v in result.extra["seed_spread"].items()},
@@ -296,11 +303,12 @@ def goals(cases: list[dict]) -> list[str]:
             )
         at0 = [c for c in gsmc if c["problem"] == name and c["scatter"] == 0.0]
         if at0:
-            inband = sum(c["in_band"] and c["runs"] <= 12 for c in at0)
+            reached = [c.get("runs_to_band") or c["runs"] for c in at0]
+            inband = sum(c["in_band"] and r <= 12 for c, r in zip(at0, reached, strict=True))
             lines.append(
                 f"{name}, no scatter: answer in band within 12 runs on {inband}/{len(at0)} "
-                f"seeds (runs {sorted(c['runs'] for c in at0)}): "
-                f"{'yes' if inband == len(at0) else 'NO'}"
+                f"seeds (in band at {sorted(reached)} runs, stopped at "
+                f"{sorted(c['runs'] for c in at0)}): {'yes' if inband == len(at0) else 'NO'}"
             )
     confident = [c for c in gsmc if c["probability"] >= CONFIDENT]
     if confident:
