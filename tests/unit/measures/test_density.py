@@ -81,20 +81,20 @@ def test_an_empty_container_is_an_error():
 
 
 def test_core_fraction_of_mixed_sizes_counts_every_sphere_a_point_is_in():
-    # Large spheres overlapping small ones: a grid point outside its nearest centre's
-    # small sphere may still lie in a farther large one. Brute force over all spheres.
+    # Large spheres overlapping small ones: a point outside its nearest centre's small
+    # sphere may still lie in a farther large one. Brute force over all spheres, on
+    # 200000 random points (its own sampling sd ~0.001).
     rng = np.random.default_rng(7)
     centres = rng.uniform(0.0, 0.02, (60, 3))
     radii = np.where(np.arange(60) % 3 == 0, 0.004, 0.001)
     frame = ParticleFrame.from_arrays(centres, radii)
     core = (0.004, 0.016, 0.004, 0.016, 0.004, 0.016)
-    spacing = 2 * 0.001 / 6
-    axes = [
-        np.arange(lo + spacing / 2, hi, spacing)
-        for lo, hi in zip(core[::2], core[1::2], strict=True)
-    ]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    inside = np.linalg.norm(grid[:, None] - centres[None], axis=2) < radii[None]
-    expected = float(inside.any(axis=1).mean())
+    points = rng.uniform(0.004, 0.016, (200_000, 3))
+    inside = np.zeros(len(points), dtype=bool)
+    for centre, radius in zip(centres, radii, strict=True):
+        inside |= np.linalg.norm(points - centre, axis=1) < radius
+    expected = float(inside.mean())
     assert 0.2 < expected < 0.9
-    assert core_packing_fraction(frame, core, points_per_diameter=6) == pytest.approx(expected)
+    assert core_packing_fraction(frame, core) == pytest.approx(expected, abs=0.005)
+    nearest_only = core_packing_fraction(frame, core, neighbours=1)
+    assert nearest_only < expected - 0.05
