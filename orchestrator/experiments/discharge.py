@@ -216,7 +216,7 @@ class Discharge(Experiment):
         in_bin = series["mass_bin"]
         blocked = opening_blocked(frame, lay.above_orifice, lay.below_orifice)
         flow = discharge(series["elapsed"], in_bin[0] - in_bin, in_bin[0], blocked=blocked)
-        packing = core_packing_fraction(outputs.opened, lay.bed_core, points_per_diameter=4)
+        packing = core_packing_fraction(outputs.opened, lay.bed_core)
         return {
             "discharge_time_s": flow.discharge_time_s,
             "mass_flow_rate_kg_s": flow.mass_flow_rate_kg_s,
