@@ -584,10 +584,11 @@ def main(argv=None) -> int:
     parser.add_argument("--no-peers", action="store_true")
     parser.add_argument(
         "--methods",
-        nargs="+",
+        nargs="*",
         choices=DEMCAL_SIDE,
         default=list(DEMCAL_SIDE),
-        help="the methods run in this environment (default all)",
+        help="the methods run in this environment (default all; none: the peers alone, "
+        "written to <stem>_peers.*)",
     )
     parser.add_argument("--levels", type=int, default=8, help="factorial levels per parameter")
     parser.add_argument("--chart-only", action="store_true")
@@ -603,6 +604,8 @@ def main(argv=None) -> int:
         parser.error(f"unknown problem(s) {unknown}; known: {', '.join(problems.PROBLEMS)}")
     args.out.mkdir(parents=True, exist_ok=True)
     stem = args.out / ("calibration_efficiency" + ("_engine" if args.engine else ""))
+    if not args.methods:
+        stem = stem.with_name(stem.name + "_peers")
     if args.chart_only:
         data = json.loads(stem.with_suffix(".json").read_text())
     else:
