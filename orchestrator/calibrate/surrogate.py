@@ -83,7 +83,10 @@ class Surface:
 
 def believed(surface: Surface, x_unit: np.ndarray, y: np.ndarray) -> Surface:
     """The surface conditioned on extra points with its hyperparameters kept fixed (the
-    "kriging believer" of a batch: the posterior shrinks where a proposal already is)."""
+    "kriging believer" of a batch: the posterior shrinks where a proposal already is).
+    A surface of another kind (``multifidelity.MultiFidelitySurface``) does it itself."""
+    if not isinstance(surface, Surface):
+        return surface.believed(x_unit, y)
     clone = Surface.__new__(Surface)
     clone.mean_, clone.scale_ = surface.mean_, surface.scale_
     model = GaussianProcessRegressor(kernel=surface.model.kernel_, optimizer=None)
