@@ -53,7 +53,8 @@ CONFIRM = 0.05
 class MultiFidelityGSMC(GSMC):
     """``levels``: names, cheapest first; ``costs``: cost per run of each (any unit,
     e.g. particle-steps; a sequence parallel to ``levels`` or a mapping by name);
-    ``budget_cost``: in faithful-run equivalents. Other options as ``GSMC``'s."""
+    ``budget_cost``: in faithful-run equivalents; ``restarts``: of each GP fit's
+    optimiser. Other options as ``GSMC``'s (its run ``budget`` is not used)."""
 
     method = "gsmc_mf"
 
@@ -68,6 +69,7 @@ class MultiFidelityGSMC(GSMC):
         cheap_initial: int | None = None,
         faithful_initial: int | None = None,
         confirm: float = CONFIRM,
+        restarts: int = 2,
         **options,
     ):
         levels = [str(name) for name in levels]
@@ -100,6 +102,7 @@ class MultiFidelityGSMC(GSMC):
         self.levels = levels
         self.budget_cost = float(budget_cost)
         self.confirm = confirm
+        self.restarts = restarts
         self._costs = costs
         self._measured: dict[int, list[float]] = {}
         self.observation_levels: list[int] = []
@@ -334,7 +337,9 @@ class MultiFidelityGSMC(GSMC):
                     )
                 data.append((unit, values))
                 floors.append(noise_floor(*view.repeat_scatter(name)))
-            surfaces[name] = MultiFidelitySurface(data, min_noise_stds=floors, seed=self.seed)
+            surfaces[name] = MultiFidelitySurface(
+                data, min_noise_stds=floors, seed=self.seed, restarts=self.restarts
+            )
         self._surfaces = (len(self.observations), surfaces)
         return surfaces
 
