@@ -23,24 +23,28 @@ from typing import Any
 from orchestrator.calibrate.base import FLOW_MEASURE, Calibrator, Result
 from orchestrator.calibrate.factorial import Factorial
 from orchestrator.calibrate.gsmc import GSMC
+from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
 from orchestrator.calibrate.space import Space
-from orchestrator.errors import ConfigError
+from orchestrator.errors import ConfigError, ReadError
 from orchestrator.experiments import get_experiment
-from orchestrator.layout import CALIBRATION_DIR, CALIBRATION_RESULT_NAME, WORKFLOW_COPY
+from orchestrator.io.enginelog import read_particle_steps
+from orchestrator.layout import CALIBRATION_DIR, CALIBRATION_RESULT_NAME, LOG_NAME, WORKFLOW_COPY
 from orchestrator.run.runspec import build_specs
 from orchestrator.sweep.design import repeat_seeds
 from orchestrator.sweep.launcher import run_sweep
 from orchestrator.sweep.ledger import Ledger
 from orchestrator.sweep.plan import executor_config
 from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.overrides import apply_override, override_item
 from orchestrator.workflow.schema import Workflow
 from orchestrator.workflow.targets import Target
 
 log = logging.getLogger(__name__)
 
 
-#: points -> {run_id: ledger row}, for the runs of those points (or None: cannot evaluate)
-Evaluate = Callable[[list[dict[str, float]]], dict[str, dict] | None]
+#: (points, workflow) -> {run_id: ledger row}, for the runs of those points under that
+#: workflow (a multi-fidelity rung's, or the calibration's own), or None: cannot evaluate
+Evaluate = Callable[[list[dict[str, float]], Workflow], dict[str, dict] | None]
 #: (calibrator, result, folder, measure units) -> the figure files written; the report
 #: floor supplies it, so this loop draws nothing itself
 Figures = Callable[[Calibrator, Result, Path, dict[str, str]], list[Path]]
@@ -133,19 +137,56 @@ def make_calibrator(workflow: Workflow, workers: int = 1) -> Calibrator:
                     field="calibration.levels",
                 )
         return Factorial(space, targets, levels=cfg.levels, **common)
-    return GSMC(
-        space,
-        targets,
-        budget=cfg.budget,
-        batch=cfg.batch or workers,
-        initial=cfg.initial,
-        acquisition=cfg.acquisition,
-        improvement_tol=cfg.improvement_tol,
-        repeats=cfg.repeats,
-        confidence=cfg.confidence,
-        precision=cfg.precision,
+    options = {
+        "batch": cfg.batch or workers,
+        "acquisition": cfg.acquisition,
+        "improvement_tol": cfg.improvement_tol,
+        "repeats": cfg.repeats,
+        "confidence": cfg.confidence,
+        "precision": cfg.precision,
         **common,
-    )
+    }
+    if cfg.fidelities:
+        given = [f.cost for f in cfg.fidelities]
+        return MultiFidelityGSMC(
+            space,
+            targets,
+            levels=[f.name for f in cfg.fidelities],
+            costs=[1.0 if c is None else c for c in given] if None in given else given,
+            budget_cost=cfg.budget_cost or cfg.budget,
+            **options,
+        )
+    return GSMC(space, targets, budget=cfg.budget, initial=cfg.initial, **options)
+
+
+def level_workflows(workflow: Workflow) -> dict[str, Workflow]:
+    """Each rung's workflow: ``calibration.fidelities``' overrides applied (an
+    ``experiment.`` path to every experiment); {} without fidelities."""
+    cfg = workflow.calibration
+    if cfg is None or not cfg.fidelities:
+        return {}
+    base = workflow.model_dump(mode="json", exclude_unset=True)
+    out = {}
+    for rung in cfg.fidelities:
+        data = json.loads(json.dumps(base))
+        for path, value in rung.overrides.items():
+            indices = range(len(workflow.experiments)) if path.startswith("experiment.") else [0]
+            for index in indices:
+                apply_override(data, override_item(path, value, index))
+        try:
+            out[rung.name] = load_workflow(data)
+        except ConfigError as exc:
+            raise ConfigError(
+                f"calibration.fidelities.{rung.name}: {exc}", exc.field or "calibration.fidelities"
+            ) from None
+    return out
+
+
+def measures_cost(calibrator: Calibrator, workflow: Workflow) -> bool:
+    """Whether the runs' particle-steps are told as their cost: a multi-fidelity
+    calibration where some rung gives no cost."""
+    cfg = workflow.calibration
+    return isinstance(calibrator, MultiFidelityGSMC) and any(f.cost is None for f in cfg.fidelities)
 
 
 def _point_runs(workflow: Workflow, point: dict[str, float], repeats: int):
@@ -164,13 +205,19 @@ def tell_rows(
     points: list[dict[str, float]],
     rows: dict[str, dict],
     repeats: int,
+    *,
+    level: str | None = None,
+    out_dir: Path | None = None,
 ) -> int:
     """Tell the calibrator what the runs of ``points`` gave; returns how many were told.
 
     Each point's runs are found by their run ids, planned the way the sweep plans them
     (``build_specs`` of the point, experiment and repeat seed): one seed of a point is
-    told once every experiment's run of that seed has finished.
+    told once every experiment's run of that seed has finished. ``level``: the rung
+    ``workflow`` is (told with each run); ``out_dir``: where the runs' engine logs are,
+    when their particle-steps are told as the run's cost.
     """
+    at = {} if level is None else {"level": level}
     keys = measure_keys(workflow)
     told = 0
     for point in points:
@@ -184,7 +231,7 @@ def tell_rows(
                 continue
             failed = [row for _, row in group if row["status"] == "failed"]
             if failed:
-                calibrator.tell(point, failed=failed[0]["failure_kind"] or "failed")
+                calibrator.tell(point, failed=failed[0]["failure_kind"] or "failed", **at)
                 told += 1
                 continue
             if any(row["status"] != "complete" for _, row in group):
@@ -198,9 +245,21 @@ def tell_rows(
                         flows.append(bool(value))
             if flows:
                 merged[FLOW_MEASURE] = all(flows)
-            calibrator.tell(point, merged)
+            cost = _particle_steps(out_dir, [row for _, row in group]) if out_dir else None
+            calibrator.tell(point, merged, **at, **({"cost": cost} if cost else {}))
             told += 1
     return told
+
+
+def _particle_steps(out_dir: Path, rows: list[dict]) -> float | None:
+    """The runs' particle-steps summed, from their engine logs (None if one is unread)."""
+    total = 0
+    for row in rows:
+        try:
+            total += read_particle_steps(out_dir / row["run_dir"] / LOG_NAME)
+        except (ReadError, KeyError, TypeError):
+            return None
+    return float(total) or None
 
 
 def drive(
@@ -209,18 +268,37 @@ def drive(
     evaluate: Evaluate,
     repeats: int,
     stop: threading.Event | None = None,
+    cost_dir: Path | None = None,
 ) -> bool:
-    """Ask, evaluate, tell until the calibrator is done; False when evaluation stopped."""
+    """Ask, evaluate, tell until the calibrator is done; False when evaluation stopped.
+    A multi-fidelity calibrator's sets run each under its rung's workflow
+    (``level_workflows``), rung by rung, cheapest first."""
+    rungs = level_workflows(workflow)
     while not calibrator.done:
         if stop is not None and stop.is_set():
             return False
         points = calibrator.ask()
         if not points:
             return True
-        rows = evaluate(points)
-        if rows is None:
-            return False
-        if tell_rows(calibrator, workflow, points, rows, repeats) == 0:
+        told = 0
+        if rungs:
+            levels = list(calibrator.asked_levels)
+            for name, rung in rungs.items():
+                mine = [p for p, lv in zip(points, levels, strict=True) if lv == name]
+                if not mine:
+                    continue
+                rows = evaluate(mine, rung)
+                if rows is None:
+                    return False
+                told += tell_rows(
+                    calibrator, rung, mine, rows, repeats, level=name, out_dir=cost_dir
+                )
+        else:
+            rows = evaluate(points, workflow)
+            if rows is None:
+                return False
+            told = tell_rows(calibrator, workflow, points, rows, repeats)
+        if told == 0:
             log.warning("no run of this round finished; stopping the calibration")
             if not calibrator.observations:
                 raise ConfigError(
@@ -254,9 +332,9 @@ def calibrate(
     stop = stop or threading.Event()
     _save_workflow(workflow, out_dir)
 
-    def evaluate(points):
+    def evaluate(points, rung):
         report = run_sweep(
-            workflow,
+            rung,
             out=out_dir,
             executor=executor,
             workers=workers,
@@ -271,7 +349,8 @@ def calibrate(
             stop.set()
         return {row["id"]: row for row in report.rows}
 
-    finished = drive(calibrator, workflow, evaluate, repeats, stop)
+    cost_dir = out_dir if measures_cost(calibrator, workflow) else None
+    finished = drive(calibrator, workflow, evaluate, repeats, stop, cost_dir)
     return _report(calibrator, workflow, out_dir, start, not finished, figures)
 
 
@@ -290,13 +369,14 @@ def analyse(out_dir: Path, figures: Figures | None = None) -> Calibration:
     with Ledger.of(out_dir, create=False) as ledger:
         rows = {row["id"]: row for row in ledger.rows()}
 
-    def evaluate(points):
-        wanted = [rid for p in points for _, _, rid in _point_runs(workflow, p, repeats)]
+    def evaluate(points, rung):
+        wanted = [rid for p in points for _, _, rid in _point_runs(rung, p, repeats)]
         if not all(rid in rows and rows[rid]["status"] in ("complete", "failed") for rid in wanted):
             return None
         return {rid: rows[rid] for rid in wanted}
 
-    finished = drive(calibrator, workflow, evaluate, repeats)
+    cost_dir = out_dir if measures_cost(calibrator, workflow) else None
+    finished = drive(calibrator, workflow, evaluate, repeats, cost_dir=cost_dir)
     if not calibrator.observations:
         raise ConfigError(
             f"{out_dir}: the ledger holds no finished run of this calibration's first round "

@@ -148,6 +148,20 @@ class OutputConfig(Strict):
         return value
 
 
+class FidelityLevelConfig(Strict):
+    """One rung of a multi-fidelity calibration (``calibration.fidelities``).
+
+    ``overrides``: dotted workflow paths and values applied to the workflow for this
+    rung's runs (``experiment.geometry.particles: 500`` applies to every experiment);
+    ``cost``: the cost per run in any unit, the same for every rung; left out on any
+    rung, every rung's cost is measured from its runs' engine logs (particle-steps).
+    """
+
+    name: Token
+    overrides: dict[str, Any] = Field(default_factory=dict)
+    cost: float | None = Field(None, gt=0)
+
+
 class CalibrationConfig(Strict):
     """How ``demcal calibrate`` chooses parameter sets and judges them.
 
@@ -163,6 +177,10 @@ class CalibrationConfig(Strict):
     ``confidence``, its measures are known to ``precision`` (posterior std of each
     measure's mean at the answer, as a share of the band's half-width) and the region has
     stopped moving (or on budget).
+
+    ``fidelities`` (gsmc only): rungs cheapest first, the last the one the answer is for;
+    many cheap runs steer a few faithful ones (multi-fidelity GSMC), and ``budget_cost``
+    (default: ``budget``) counts cost in runs of the last rung.
     """
 
     method: Literal["factorial", "gsmc"]
@@ -180,6 +198,26 @@ class CalibrationConfig(Strict):
     confidence: float = Field(0.9, gt=0, lt=1)
     precision: float = Field(0.25, gt=0)
     region_level: float = Field(0.5, gt=0, lt=1)
+    fidelities: list[FidelityLevelConfig] = Field(default_factory=list)
+    budget_cost: float | None = Field(None, gt=0)
+
+    @model_validator(mode="after")
+    def _fidelities(self) -> CalibrationConfig:
+        if not self.fidelities:
+            return self
+        names = [f.name for f in self.fidelities]
+        if self.method != "gsmc":
+            raise ConfigError(
+                f"calibration.fidelities: multi-fidelity needs method gsmc, got {self.method}",
+                field="calibration.fidelities",
+            )
+        if len(names) < 2 or len(set(names)) != len(names):
+            raise ConfigError(
+                f"calibration.fidelities: at least two rungs with distinct names, got "
+                f"{', '.join(names)}",
+                field="calibration.fidelities",
+            )
+        return self
 
     @model_validator(mode="after")
     def _levels(self) -> CalibrationConfig:

@@ -1,0 +1,67 @@
+"""A multi-fidelity calibration through the run pipeline (fake engine, issue 17 item 5):
+each rung's overrides reach its runs' decks, the level is told, and each run's cost is
+its engine log's particle-steps."""
+
+import json
+
+import pytest
+
+from orchestrator.errors import ConfigError
+from orchestrator.workflow.load import load_workflow
+from tests.sweep_workflow import workflow_data, write_workflow
+
+RUNGS = [
+    {"name": "smoke", "overrides": {"experiment.geometry.particles": 100}},
+    {"name": "faithful", "overrides": {"experiment.geometry.particles": 150}},
+]
+
+
+def calibration_workflow(tmp_path, engine, fidelities=RUNGS):
+    return write_workflow(
+        tmp_path,
+        "calibrate.yaml",
+        engine={"executable": str(engine), "timeout_s": 20},
+        parameters={"rolling_friction": {"low": 0.1, "high": 0.4}},
+        experiments=[
+            {
+                "kind": "lifting_cylinder",
+                "geometry": {"particles": 150},
+                "targets": {"aor_deg": {"value": 30.0, "error": 60.0}},
+            }
+        ],
+        calibration={"method": "gsmc", "budget": 4, "fidelities": fidelities},
+        design=None,
+    )
+
+
+def test_each_rung_runs_its_own_decks_tells_its_level_and_measures_its_cost(tmp_path):
+    from orchestrator import api
+    from tests.fake_engine import calls, fake_engine
+
+    engine = fake_engine(tmp_path / "engine")
+    out = tmp_path / "out"
+    calibration = api.calibrate(calibration_workflow(tmp_path, engine), out=out, workers=2)
+    cal = calibration.calibrator
+    result = calibration.result
+    runs = result.extra["runs_per_level"]
+    assert runs["smoke"] > runs["faithful"] >= 2
+    # the faithful start is nested in the cheap one: the same sets, other decks
+    assert len(calls(engine)) == cal.runs == runs["smoke"] + runs["faithful"]
+    particles = set()
+    for spec in (out / "runs").glob("*/spec.json"):
+        particles.add(json.loads(spec.read_text())["geometry"]["particles"])
+    assert particles == {100, 150}
+    # the fake engine logs 5000 steps of 363 atoms whatever the deck
+    assert result.extra["cost_per_run"] == {"smoke": 5000 * 363.0, "faithful": 5000 * 363.0}
+    assert "faithful-run equivalents" in result.stop_reason
+
+
+def test_fidelities_need_gsmc_and_two_distinct_rungs(tmp_path):
+    base = {"method": "gsmc", "fidelities": RUNGS[:1]}
+    for calibration, match in (
+        (base, "at least two rungs"),
+        ({**base, "method": "factorial", "fidelities": RUNGS}, "needs method gsmc"),
+    ):
+        data = workflow_data(calibration=calibration, design=None)
+        with pytest.raises(ConfigError, match=match):
+            load_workflow(data)
