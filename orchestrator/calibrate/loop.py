@@ -411,10 +411,17 @@ def _report(calibrator, workflow, out_dir, start, stopped, figures) -> Calibrati
         **calibration.to_json(),
         "targets": {n: t.model_dump() for n, t in calibrator.targets.items()},
         "observations": [
-            {"parameters": o.params, "measures": o.measures, "failed": o.failed}
-            for o in calibrator.observations
+            {"parameters": o.params, "measures": o.measures, "failed": o.failed, **level}
+            for o, level in zip(calibrator.observations, _levels_told(calibrator), strict=True)
         ],
     }
     (target / CALIBRATION_RESULT_NAME).write_text(json.dumps(payload, indent=2, default=float))
     files.append(target / CALIBRATION_RESULT_NAME)
     return calibration
+
+
+def _levels_told(calibrator: Calibrator) -> list[dict[str, str]]:
+    """``{"level": name}`` of each observation of a multi-fidelity calibrator, else {}."""
+    if isinstance(calibrator, MultiFidelityGSMC):
+        return [{"level": calibrator.levels[k]} for k in calibrator.observation_levels]
+    return [{} for _ in calibrator.observations]

@@ -54,6 +54,9 @@ def test_each_rung_runs_its_own_decks_tells_its_level_and_measures_its_cost(tmp_
     # the fake engine logs 5000 steps of 363 atoms whatever the deck
     assert result.extra["cost_per_run"] == {"smoke": 5000 * 363.0, "faithful": 5000 * 363.0}
     assert "faithful-run equivalents" in result.stop_reason
+    saved = json.loads((out / "calibration" / "calibration.json").read_text())
+    told = [o["level"] for o in saved["observations"]]
+    assert told.count("smoke") == runs["smoke"] and told.count("faithful") == runs["faithful"]
 
 
 def test_fidelities_need_gsmc_and_two_distinct_rungs(tmp_path):
