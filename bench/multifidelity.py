@@ -1,0 +1,384 @@
+"""Multi-fidelity GSMC against single-fidelity GSMC on an analytic two-level problem.
+
+The faithful deck is bench/problems.py's crossing problem (aor + mass) with every run
+scattered by one band; the cheap deck (bench/mf_surface.py's ``cheap``) is flatter
+(0.75 of the response about the box centre), shifted by 2 bands x (0.5 + sliding
+friction in the unit box), scattered by 1.5 bands, and 20x cheaper. 5 seeds each:
+``MultiFidelityGSMC`` (levels smoke/faithful, costs 1/20) against ``GSMC`` on the
+faithful deck alone, both at confidence 0.9 and the same precision, batches of 2.
+
+Per case: total cost to the stop (faithful-run equivalents), the answer's unit-box
+distance to the truth, whether the truth is inside the region, whether the answer is
+truly in the faithful bands (noise-free), the verdict; and per round the noise-free
+cumulative error of the current answer against the cost so far (the chart), with the
+cost at which the answer first is, and stays, inside the bands.
+
+    .venv/bin/python bench/multifidelity.py                 # ~15-25 min on 2 processes
+    .venv/bin/python bench/multifidelity.py --precision 1.0 # a looser stop
+    .venv/bin/python bench/multifidelity.py --chart-only
+
+Writes bench/out/multifidelity.{json,csv,png}; bench/out/multifidelity.jsonl holds every
+case as it ends, so an interrupted run resumes (delete it to start afresh).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import mf_surface as models
+import numpy as np
+import problems
+
+HERE = Path(__file__).resolve().parent
+SEEDS = (0, 1, 2, 3, 4)
+LEVELS = ("smoke", "faithful")
+COSTS = (1.0, 20.0)
+BUDGET = 40  # runs of the single-fidelity GSMC; faithful-run equivalents of the MF one
+METHODS = ("gsmc_mf", "gsmc")
+COLORS = {"gsmc_mf": "tab:blue", "gsmc": "tab:gray"}
+PROBLEM = problems.PROBLEMS["crossing"]
+
+
+def evaluate(level: str, params, rng) -> dict[str, float]:
+    model, scatter = (
+        (models.cheap, models.CHEAP_SCATTER)
+        if level == "smoke"
+        else (models.faithful, models.FAITHFUL_SCATTER)
+    )
+    return {
+        m: model(m, params) + scatter * e * float(rng.normal()) for m, e in models.ERRORS.items()
+    }
+
+
+def case(method: str, seed: int, precision: float) -> dict:
+    from orchestrator.calibrate.gsmc import GSMC
+    from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
+    from orchestrator.workflow.targets import Target
+
+    targets = {m: Target(value=t, error=PROBLEM.errors[m]) for m, t in PROBLEM.targets.items()}
+    common = {"batch": 2, "seed": seed, "confidence": 0.9, "precision": precision}
+    if method == "gsmc_mf":
+        cal = MultiFidelityGSMC(
+            PROBLEM.space, targets, levels=LEVELS, costs=COSTS, budget_cost=BUDGET, **common
+        )
+    else:
+        cal = GSMC(PROBLEM.space, targets, budget=BUDGET, **common)
+    rng = np.random.default_rng([seed, 23])
+    start = time.perf_counter()
+    while not cal.done:
+        asked = cal.ask()
+        if not asked:
+            break
+        levels = cal.asked_levels if method == "gsmc_mf" else ["faithful"] * len(asked)
+        for params, level in zip(asked, levels, strict=True):
+            values = evaluate(level, params, rng)
+            if method == "gsmc_mf":
+                cal.tell(params, values, level=level)
+            else:
+                cal.tell(params, values)
+    result = cal.result()
+    answer = result.parameters
+    cost = result.extra["cost"] if method == "gsmc_mf" else float(result.runs)
+    trace = []
+    for row in cal.history:
+        params = problems.from_unit(row["answer"], PROBLEM.space)
+        clean = PROBLEM.clean(params)
+        trace.append(
+            {
+                "cost": row["cost"] if method == "gsmc_mf" else float(row["runs"]),
+                "error": PROBLEM.cumulative(clean),
+                "in_band": PROBLEM.inside(clean),
+                "p": row["p_in_band"],
+            }
+        )
+    clean = PROBLEM.clean(answer)
+    trace.append(
+        {
+            "cost": cost,
+            "error": PROBLEM.cumulative(clean),
+            "in_band": PROBLEM.inside(clean),
+            "p": result.probability,
+        }
+    )
+    return {
+        "method": method,
+        "seed": seed,
+        "precision": precision,
+        "cost": cost,
+        "runs_per_level": result.extra.get("runs_per_level", {"faithful": result.runs}),
+        "rho": result.extra.get("rho"),
+        "answer": answer,
+        "distance": problems.unit_distance(answer, problems.TRUTH, PROBLEM.space),
+        "truth_in_region": result.region.contains(problems.TRUTH),
+        "probability": result.probability,
+        "in_band": PROBLEM.inside(clean),
+        "verdict": result.verdict,
+        "stop": result.stop_reason,
+        "cost_in_band": _cost_in_band(trace),
+        "trace": trace,
+        "wall_s": time.perf_counter() - start,
+    }
+
+
+def _cost_in_band(trace: list[dict]) -> float | None:
+    """The cost from which the current answer is, and stays, inside the bands."""
+    since = None
+    for row in trace:
+        if not row["in_band"]:
+            since = None
+        elif since is None:
+            since = row["cost"]
+    return since
+
+
+def run_all(args, log: Path) -> list[dict]:
+    done = [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
+    seen = {(c["method"], c["seed"], c["precision"]) for c in done}
+    jobs = [
+        (method, seed, precision)
+        for precision in args.precision
+        for seed in args.seeds
+        for method in METHODS
+        if (method, seed, precision) not in seen
+    ]
+    out = list(done)
+    with (
+        ProcessPoolExecutor(args.jobs, initializer=os.nice, initargs=(10,)) as pool,
+        log.open("a") as sink,
+    ):
+        futures = [pool.submit(case, *job) for job in jobs]
+        for k, future in enumerate(futures):
+            c = future.result()
+            out.append(c)
+            sink.write(json.dumps(c) + "\n")
+            sink.flush()
+            print(
+                f"  [{k + 1}/{len(futures)}] {c['method']} seed {c['seed']} precision "
+                f"{c['precision']:g}: cost {c['cost']:.1f} d={c['distance']:.3f} "
+                f"in_band={c['in_band']} {c['verdict']} ({c['wall_s']:.0f} s)",
+                file=sys.stderr,
+                flush=True,
+            )
+    return out
+
+
+def summarise(cases: list[dict]) -> list[dict]:
+    rows = []
+    for precision in dict.fromkeys(c["precision"] for c in cases):
+        for method in METHODS:
+            mine = [c for c in cases if c["method"] == method and c["precision"] == precision]
+            if not mine:
+                continue
+            in_band_costs = [c["cost_in_band"] for c in mine if c["cost_in_band"] is not None]
+            levels = {}
+            for c in mine:
+                for name, n in c["runs_per_level"].items():
+                    levels.setdefault(name, []).append(n)
+            rows.append(
+                {
+                    "precision": precision,
+                    "method": method,
+                    "seeds": len(mine),
+                    "cost": statistics.median(c["cost"] for c in mine),
+                    "cost_max": max(c["cost"] for c in mine),
+                    "runs": ", ".join(f"{n} {statistics.median(v):g}" for n, v in levels.items()),
+                    "distance": statistics.median(c["distance"] for c in mine),
+                    "distance_max": max(c["distance"] for c in mine),
+                    "truth_in_region": sum(c["truth_in_region"] for c in mine),
+                    "in_band": sum(c["in_band"] for c in mine),
+                    "cost_in_band": statistics.median(in_band_costs) if in_band_costs else None,
+                    "verdicts": ", ".join(
+                        f"{v} x{[c['verdict'] for c in mine].count(v)}"
+                        for v in dict.fromkeys(c["verdict"] for c in mine)
+                    ),
+                    "rho": _rho(mine),
+                }
+            )
+    return rows
+
+
+def _rho(cases: list[dict]) -> str:
+    values = {}
+    for c in cases:
+        for name, rhos in (c["rho"] or {}).items():
+            values.setdefault(name, []).append(rhos[0])
+    return ", ".join(f"{n} {statistics.median(v):.2f}" for n, v in values.items()) or "-"
+
+
+def table(rows: list[dict]) -> str:
+    heads = (
+        "precision",
+        "method",
+        "cost to stop [max]",
+        "runs (median)",
+        "median dist [max]",
+        "truth in region",
+        "answer in band",
+        "cost to stay in band",
+        "verdicts",
+        "rho (median)",
+    )
+    body = []
+    for r in rows:
+        n = r["seeds"]
+        body.append(
+            (
+                f"{r['precision']:g}",
+                r["method"],
+                f"{r['cost']:.1f} [{r['cost_max']:.1f}]",
+                r["runs"],
+                f"{r['distance']:.3f} [{r['distance_max']:.3f}]",
+                f"{r['truth_in_region']}/{n}",
+                f"{r['in_band']}/{n}",
+                "-" if r["cost_in_band"] is None else f"{r['cost_in_band']:.1f}",
+                r["verdicts"],
+                r["rho"],
+            )
+        )
+    widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(heads)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(heads, widths, strict=True))]
+    lines.append("-" * len(lines[0]))
+    for b in body:
+        lines.append("  ".join(c.ljust(w) for c, w in zip(b, widths, strict=True)).rstrip())
+    return "\n".join(lines)
+
+
+def goals(rows: list[dict]) -> list[str]:
+    lines = []
+    for precision in dict.fromkeys(r["precision"] for r in rows):
+        by = {r["method"]: r for r in rows if r["precision"] == precision}
+        if set(by) != set(METHODS):
+            continue
+        mf, single = by["gsmc_mf"], by["gsmc"]
+        ratio = single["cost"] / mf["cost"]
+        same = mf["verdicts"] == single["verdicts"]
+        ok = ratio >= 3.0 and mf["in_band"] == mf["seeds"] and same
+        lines.append(
+            f"precision {precision:g}: single / MF median cost to stop = {single['cost']:.1f} / "
+            f"{mf['cost']:.1f} = {ratio:.2f}x (goal >= 3x), MF answers in band "
+            f"{mf['in_band']}/{mf['seeds']}, verdicts {mf['verdicts']} vs {single['verdicts']}: "
+            f"{'yes' if ok else 'NO'}"
+        )
+        if mf["cost_in_band"] and single["cost_in_band"]:
+            lines.append(
+                f"precision {precision:g}: median cost until the answer stays in band: single "
+                f"{single['cost_in_band']:.1f}, MF {mf['cost_in_band']:.1f} "
+                f"({single['cost_in_band'] / mf['cost_in_band']:.2f}x)"
+            )
+    return lines
+
+
+def write_csv(cases: list[dict], path: Path) -> None:
+    keys = ["precision", "method", "seed", "cost", "distance", "truth_in_region"]
+    keys += ["probability", "in_band", "cost_in_band", "verdict", "wall_s"]
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow([*keys, "runs_per_level"])
+        for c in cases:
+            cells = [f"{c[k]:.4g}" if isinstance(c[k], float) else c[k] for k in keys]
+            writer.writerow([*cells, json.dumps(c["runs_per_level"])])
+
+
+def chart(cases: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    precisions = list(dict.fromkeys(c["precision"] for c in cases))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+    ax = axes[0]
+    for method in METHODS:
+        for k, c in enumerate(c for c in cases if c["method"] == method):
+            if c["precision"] != precisions[0]:
+                continue
+            cost = [row["cost"] for row in c["trace"]]
+            error = [max(row["error"], 1e-3) for row in c["trace"]]
+            ax.step(
+                cost,
+                error,
+                where="post",
+                color=COLORS[method],
+                alpha=0.7,
+                label=method if k == 0 else None,
+            )
+            ax.plot(cost[-1], error[-1], "o", color=COLORS[method], ms=4)
+    ax.axhline(1.0, color="black", ls="--", lw=0.8)
+    ax.set(
+        yscale="log",
+        xlabel="cumulative cost (faithful-run equivalents)",
+        ylabel="noise-free cumulative error of the current answer",
+        title=f"answer error against cost (precision {precisions[0]:g}; dots: stops; "
+        "dashed: error 1)",
+    )
+    ax.legend()
+    ax = axes[1]
+    for method in METHODS:
+        mine = [c for c in cases if c["method"] == method]
+        ax.scatter(
+            [c["cost"] for c in mine],
+            [max(c["distance"], 1e-3) for c in mine],
+            color=COLORS[method],
+            marker="o",
+            label=method,
+        )
+        for c in mine:
+            ax.annotate(
+                f"p{c['precision']:g}",
+                (c["cost"], max(c["distance"], 1e-3)),
+                xytext=(3, 3),
+                textcoords="offset points",
+                fontsize=6,
+            )
+    ax.set(
+        yscale="log",
+        xlabel="cost to stop (faithful-run equivalents)",
+        ylabel="answer distance to the truth (unit box)",
+        title="where each calibration stopped",
+    )
+    ax.legend()
+    fig.suptitle(
+        "Multi-fidelity GSMC (smoke 1/20 the cost, biased, 1.5x scatter) vs GSMC on the "
+        f"faithful deck (scatter = band), {len(cases)} cases"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", nargs="+", type=int, default=list(SEEDS))
+    parser.add_argument("--precision", nargs="+", type=float, default=[0.25])
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--chart-only", action="store_true")
+    parser.add_argument("--out", type=Path, default=HERE / "out")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = args.out / "multifidelity"
+    if args.chart_only:
+        cases = json.loads(stem.with_suffix(".json").read_text())["cases"]
+    else:
+        cases = run_all(args, stem.with_suffix(".jsonl"))
+        cases = [c for c in cases if c["precision"] in args.precision and c["seed"] in args.seeds]
+        stem.with_suffix(".json").write_text(json.dumps({"cases": cases}, indent=1))
+    rows = summarise(cases)
+    print(table(rows))
+    print()
+    print("\n".join(goals(rows)))
+    write_csv(cases, stem.with_suffix(".csv"))
+    chart(cases, stem.with_suffix(".png"))
+    print(f"wrote {stem}.json, .csv and .png", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
