@@ -47,18 +47,18 @@ COLORS = {"gsmc_mf": "tab:blue", "gsmc": "tab:gray"}
 PROBLEM = problems.PROBLEMS["crossing"]
 
 
-def evaluate(level: str, params, rng) -> dict[str, float]:
+def evaluate(level: str, params, rng, faithful_scatter: float) -> dict[str, float]:
     model, scatter = (
         (models.cheap, models.CHEAP_SCATTER)
         if level == "smoke"
-        else (models.faithful, models.FAITHFUL_SCATTER)
+        else (models.faithful, faithful_scatter)
     )
     return {
         m: model(m, params) + scatter * e * float(rng.normal()) for m, e in models.ERRORS.items()
     }
 
 
-def case(method: str, seed: int, precision: float) -> dict:
+def case(method: str, seed: int, precision: float, faithful_scatter: float = 1.0) -> dict:
     from orchestrator.calibrate.gsmc import GSMC
     from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
     from orchestrator.workflow.targets import Target
@@ -79,7 +79,7 @@ def case(method: str, seed: int, precision: float) -> dict:
             break
         levels = cal.asked_levels if method == "gsmc_mf" else ["faithful"] * len(asked)
         for params, level in zip(asked, levels, strict=True):
-            values = evaluate(level, params, rng)
+            values = evaluate(level, params, rng, faithful_scatter)
             if method == "gsmc_mf":
                 cal.tell(params, values, level=level)
             else:
@@ -112,6 +112,7 @@ def case(method: str, seed: int, precision: float) -> dict:
         "method": method,
         "seed": seed,
         "precision": precision,
+        "faithful_scatter": faithful_scatter,
         "cost": cost,
         "runs_per_level": result.extra.get("runs_per_level", {"faithful": result.runs}),
         "rho": result.extra.get("rho"),
@@ -141,13 +142,14 @@ def _cost_in_band(trace: list[dict]) -> float | None:
 
 def run_all(args, log: Path) -> list[dict]:
     done = [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
-    seen = {(c["method"], c["seed"], c["precision"]) for c in done}
+    seen = {(c["method"], c["seed"], c["precision"], _scatter(c)) for c in done}
     jobs = [
-        (method, seed, precision)
+        (method, seed, precision, scatter)
+        for scatter in args.faithful_scatter
         for precision in args.precision
         for seed in args.seeds
         for method in METHODS
-        if (method, seed, precision) not in seen
+        if (method, seed, precision, scatter) not in seen
     ]
     out = list(done)
     with (
@@ -162,7 +164,8 @@ def run_all(args, log: Path) -> list[dict]:
             sink.flush()
             print(
                 f"  [{k + 1}/{len(futures)}] {c['method']} seed {c['seed']} precision "
-                f"{c['precision']:g}: cost {c['cost']:.1f} d={c['distance']:.3f} "
+                f"{c['precision']:g} faithful scatter {_scatter(c):g}: cost {c['cost']:.1f} "
+                f"d={c['distance']:.3f} "
                 f"in_band={c['in_band']} {c['verdict']} ({c['wall_s']:.0f} s)",
                 file=sys.stderr,
                 flush=True,
@@ -170,11 +173,20 @@ def run_all(args, log: Path) -> list[dict]:
     return out
 
 
+def _scatter(case: dict) -> float:
+    """The faithful deck's scatter of a case, in bands (1 before the option existed)."""
+    return case.get("faithful_scatter", 1.0)
+
+
 def summarise(cases: list[dict]) -> list[dict]:
     rows = []
-    for precision in dict.fromkeys(c["precision"] for c in cases):
+    for precision, scatter in dict.fromkeys((c["precision"], _scatter(c)) for c in cases):
         for method in METHODS:
-            mine = [c for c in cases if c["method"] == method and c["precision"] == precision]
+            mine = [
+                c
+                for c in cases
+                if c["method"] == method and (c["precision"], _scatter(c)) == (precision, scatter)
+            ]
             if not mine:
                 continue
             in_band_costs = [c["cost_in_band"] for c in mine if c["cost_in_band"] is not None]
@@ -185,6 +197,7 @@ def summarise(cases: list[dict]) -> list[dict]:
             rows.append(
                 {
                     "precision": precision,
+                    "faithful_scatter": scatter,
                     "method": method,
                     "seeds": len(mine),
                     "cost": statistics.median(c["cost"] for c in mine),
@@ -215,6 +228,7 @@ def _rho(cases: list[dict]) -> str:
 
 def table(rows: list[dict]) -> str:
     heads = (
+        "faithful scatter",
         "precision",
         "method",
         "cost to stop [max]",
@@ -231,6 +245,7 @@ def table(rows: list[dict]) -> str:
         n = r["seeds"]
         body.append(
             (
+                f"{r['faithful_scatter']:g}",
                 f"{r['precision']:g}",
                 r["method"],
                 f"{r['cost']:.1f} [{r['cost_max']:.1f}]",
@@ -253,8 +268,9 @@ def table(rows: list[dict]) -> str:
 
 def goals(rows: list[dict]) -> list[str]:
     lines = []
-    for precision in dict.fromkeys(r["precision"] for r in rows):
-        by = {r["method"]: r for r in rows if r["precision"] == precision}
+    for key in dict.fromkeys((r["precision"], r["faithful_scatter"]) for r in rows):
+        precision, scatter = key
+        by = {r["method"]: r for r in rows if (r["precision"], r["faithful_scatter"]) == key}
         if set(by) != set(METHODS):
             continue
         mf, single = by["gsmc_mf"], by["gsmc"]
@@ -262,14 +278,16 @@ def goals(rows: list[dict]) -> list[str]:
         same = mf["verdicts"] == single["verdicts"]
         ok = ratio >= 3.0 and mf["in_band"] == mf["seeds"] and same
         lines.append(
-            f"precision {precision:g}: single / MF median cost to stop = {single['cost']:.1f} / "
+            f"precision {precision:g}, faithful scatter {scatter:g}: single / MF median cost "
+            f"to stop = {single['cost']:.1f} / "
             f"{mf['cost']:.1f} = {ratio:.2f}x (goal >= 3x), MF answers in band "
             f"{mf['in_band']}/{mf['seeds']}, verdicts {mf['verdicts']} vs {single['verdicts']}: "
             f"{'yes' if ok else 'NO'}"
         )
         if mf["cost_in_band"] and single["cost_in_band"]:
             lines.append(
-                f"precision {precision:g}: median cost until the answer stays in band: single "
+                f"precision {precision:g}, faithful scatter {scatter:g}: median cost until the "
+                f"answer stays in band: single "
                 f"{single['cost_in_band']:.1f}, MF {mf['cost_in_band']:.1f} "
                 f"({single['cost_in_band'] / mf['cost_in_band']:.2f}x)"
             )
@@ -277,12 +295,21 @@ def goals(rows: list[dict]) -> list[str]:
 
 
 def write_csv(cases: list[dict], path: Path) -> None:
-    keys = ["precision", "method", "seed", "cost", "distance", "truth_in_region"]
+    keys = [
+        "faithful_scatter",
+        "precision",
+        "method",
+        "seed",
+        "cost",
+        "distance",
+        "truth_in_region",
+    ]
     keys += ["probability", "in_band", "cost_in_band", "verdict", "wall_s"]
     with path.open("w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow([*keys, "runs_per_level"])
         for c in cases:
+            c = {**c, "faithful_scatter": _scatter(c)}
             cells = [f"{c[k]:.4g}" if isinstance(c[k], float) else c[k] for k in keys]
             writer.writerow([*cells, json.dumps(c["runs_per_level"])])
 
@@ -293,12 +320,12 @@ def chart(cases: list[dict], path: Path) -> None:
     matplotlib.use("Agg")
     from matplotlib import pyplot as plt
 
-    precisions = list(dict.fromkeys(c["precision"] for c in cases))
+    precisions = list(dict.fromkeys((c["precision"], _scatter(c)) for c in cases))
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
     ax = axes[0]
     for method in METHODS:
         for k, c in enumerate(c for c in cases if c["method"] == method):
-            if c["precision"] != precisions[0]:
+            if (c["precision"], _scatter(c)) != precisions[0]:
                 continue
             cost = [row["cost"] for row in c["trace"]]
             error = [max(row["error"], 1e-3) for row in c["trace"]]
@@ -316,8 +343,8 @@ def chart(cases: list[dict], path: Path) -> None:
         yscale="log",
         xlabel="cumulative cost (faithful-run equivalents)",
         ylabel="noise-free cumulative error of the current answer",
-        title=f"answer error against cost (precision {precisions[0]:g}; dots: stops; "
-        "dashed: error 1)",
+        title=f"answer error against cost (precision {precisions[0][0]:g}, faithful scatter "
+        f"{precisions[0][1]:g}; dots: stops; dashed: error 1)",
     )
     ax.legend()
     ax = axes[1]
@@ -332,7 +359,7 @@ def chart(cases: list[dict], path: Path) -> None:
         )
         for c in mine:
             ax.annotate(
-                f"p{c['precision']:g}",
+                f"p{c['precision']:g} s{_scatter(c):g}",
                 (c["cost"], max(c["distance"], 1e-3)),
                 xytext=(3, 3),
                 textcoords="offset points",
@@ -358,6 +385,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", nargs="+", type=int, default=list(SEEDS))
     parser.add_argument("--precision", nargs="+", type=float, default=[0.25])
+    parser.add_argument("--faithful-scatter", nargs="+", type=float, default=[1.0], help="in bands")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--chart-only", action="store_true")
     parser.add_argument("--out", type=Path, default=HERE / "out")
@@ -368,7 +396,13 @@ def main(argv=None) -> int:
         cases = json.loads(stem.with_suffix(".json").read_text())["cases"]
     else:
         cases = run_all(args, stem.with_suffix(".jsonl"))
-        cases = [c for c in cases if c["precision"] in args.precision and c["seed"] in args.seeds]
+        cases = [
+            c
+            for c in cases
+            if c["precision"] in args.precision
+            and c["seed"] in args.seeds
+            and _scatter(c) in args.faithful_scatter
+        ]
         stem.with_suffix(".json").write_text(json.dumps({"cases": cases}, indent=1))
     rows = summarise(cases)
     print(table(rows))
