@@ -326,6 +326,7 @@ class MultiFidelityGSMC(GSMC):
             return cached[1]
         views = [self.at_level(k) for k in range(len(self.levels))]
         surfaces = {}
+        fitted = getattr(self, "_fitted", {})
         for name in self.targets:
             data, floors = [], []
             for level, view in zip(self.levels, views, strict=True):
@@ -337,9 +338,19 @@ class MultiFidelityGSMC(GSMC):
                     )
                 data.append((unit, values))
                 floors.append(noise_floor(*view.repeat_scatter(name)))
+            keys = [(u.tobytes(), v.tobytes(), f) for (u, v), f in zip(data, floors, strict=True)]
+            reuse = None
+            if name in fitted:
+                before, old_keys = fitted[name]
+                same = 0
+                while same < len(keys) and keys[same] == old_keys[same]:
+                    same += 1
+                reuse = (before, same)
             surfaces[name] = MultiFidelitySurface(
-                data, min_noise_stds=floors, seed=self.seed, restarts=self.restarts
+                data, min_noise_stds=floors, seed=self.seed, restarts=self.restarts, reuse=reuse
             )
+            fitted[name] = (surfaces[name], keys)
+        self._fitted = fitted
         self._surfaces = (len(self.observations), surfaces)
         return surfaces
 

@@ -50,18 +50,27 @@ class MultiFidelitySurface:
         min_noise_stds: Sequence[float] | None = None,
         seed: int = 0,
         restarts: int = 2,
+        reuse: tuple[MultiFidelitySurface, int] | None = None,
     ):
+        """``reuse``: (an earlier surface, how many of its lowest levels were fitted to
+        the same data and floors): those are kept, not refitted (a fit is deterministic,
+        so the result is the same, sooner)."""
         if not levels:
             raise ValueError("a multi-fidelity surface needs at least one level")
         floors = list(min_noise_stds or [0.0] * len(levels))
         if len(floors) != len(levels):
             raise ValueError(f"{len(levels)} levels but {len(floors)} noise floors")
-        x0, y0 = levels[0]
-        self.surfaces: list[Surface] = [
-            Surface(x0, y0, seed=seed, restarts=restarts, min_noise_std=floors[0])
-        ]
-        self.rhos: list[float] = []
-        for (x, y), floor in zip(levels[1:], floors[1:], strict=True):
+        kept = min(reuse[1], len(levels)) if reuse is not None else 0
+        if kept:
+            self.surfaces = list(reuse[0].surfaces[:kept])
+            self.rhos = list(reuse[0].rhos[: kept - 1])
+        else:
+            x0, y0 = levels[0]
+            self.surfaces = [Surface(x0, y0, seed=seed, restarts=restarts, min_noise_std=floors[0])]
+            self.rhos = []
+        for (x, y), floor in zip(
+            levels[len(self.surfaces) :], floors[len(self.surfaces) :], strict=True
+        ):
             rho, delta = _fit_level(self, x, y, floor, seed, restarts)
             self.rhos.append(rho)
             self.surfaces.append(delta)
