@@ -12,10 +12,11 @@ with its first ``max(d + 1, initial_size(d) / 2)`` sets also at the faithful lev
 Each round the point comes from GSMC's acquisition on the faithful surfaces (noisy
 expected improvement, ``acquire.propose``); its level is the one whose run there would
 shrink the faithful mean's posterior variance at that point most per unit cost
-(summed over measures in band half-widths: a level-``k`` run removes
-``v_k^2 / (v_k + s_k^2)`` of level ``k``'s variance ``v_k`` there, ``s_k`` its scatter,
-scaled by the ``rho^2`` of the levels above). The faithful level is never starved: after
-``FAITHFUL_EVERY`` proposals without it, the next runs there.
+(summed over measures in band half-widths: a level-``k`` run there removes
+``c_k^2 / (v_k + s_k^2)``, with ``c_k`` the posterior covariance of the faithful mean
+with level ``k``'s, ``v_k`` the latter's variance and ``s_k`` its scatter). The faithful
+level is never starved: after ``FAITHFUL_EVERY`` proposals without it, the next runs
+there.
 
 The stop is GSMC's (probability >= ``confidence``, ``precision``, settled) on the
 multi-fidelity surfaces, and in addition confirmed: some faithful run lies within
@@ -250,17 +251,13 @@ class MultiFidelityGSMC(GSMC):
 
     def variance_reduction(self, x_unit: np.ndarray, surfaces=None) -> list[float]:
         """Per level, how much one run of it at ``x_unit`` would shrink the faithful
-        mean's posterior variance there, summed over measures in squared half-widths."""
+        mean's posterior variance there, summed over measures in squared half-widths
+        (``MultiFidelitySurface.variance_reduction``)."""
         surfaces = surfaces or self.surfaces()
         x = np.atleast_2d(x_unit)
         gains = np.zeros(len(self.levels))
         for name, target in self.targets.items():
-            surface = surfaces[name]
-            for k in range(len(self.levels)):
-                var = float(surface.discrepancy(x, k)[1][0]) ** 2
-                noise = surface.level_noise_std(k) ** 2
-                above = float(np.prod(np.square(surface.rho[k:])))
-                gains[k] += above * var**2 / (var + noise + 1e-300) / target.error**2
+            gains += surfaces[name].variance_reduction(x)[:, 0] / target.error**2
         return gains.tolist()
 
     def _confirmed(self, answer: np.ndarray) -> bool:
