@@ -7,11 +7,12 @@ points, one fit per measure. Reported: the error of the faithful noise-free mean
 the truth (in band half-widths), the posterior std there, and the fit time; the
 single-fidelity ``Surface`` on the 6 faithful runs alone as the baseline.
 
-    .venv/bin/python bench/mf_surface.py            # ~2 min; the SMT column needs `pip install smt`
+    .venv/bin/python bench/mf_surface.py --seeds 20   # ~3 min; SMT needs `pip install smt`
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib.util
 import statistics
 import sys
@@ -107,7 +108,10 @@ METHODS = {
 }
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=len(SEEDS), help="how many seeds")
+    args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     truth = problems.to_unit(problems.TRUTH)[None]
     methods = dict(METHODS)
@@ -115,7 +119,7 @@ def main() -> int:
         print("smt not installed (pip install smt): its column is left out", file=sys.stderr)
         del methods["SMT MFK"]
     rows = {m: {"error": [], "std": [], "time": [], "rho": []} for m in methods}
-    for seed in SEEDS:
+    for seed in range(args.seeds):
         for name, levels in data(seed).items():
             target = faithful(name, problems.TRUTH)
             for method, fit in methods.items():
@@ -128,7 +132,7 @@ def main() -> int:
                 rows[method]["time"].append(elapsed)
                 rows[method]["rho"].append(rho)
     print(
-        f"{len(SEEDS)} seeds x {len(ERRORS)} measures; {CHEAP_RUNS} cheap + {FAITHFUL_RUNS} "
+        f"{args.seeds} seeds x {len(ERRORS)} measures; {CHEAP_RUNS} cheap + {FAITHFUL_RUNS} "
         f"faithful runs; true rho = {1 / CHEAP_SLOPE:.3f}"
     )
     print(

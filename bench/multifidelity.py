@@ -343,8 +343,8 @@ def chart(cases: list[dict], path: Path) -> None:
         yscale="log",
         xlabel="cumulative cost (faithful-run equivalents)",
         ylabel="noise-free cumulative error of the current answer",
-        title=f"answer error against cost (precision {precisions[0][0]:g}, faithful scatter "
-        f"{precisions[0][1]:g}; dots: stops; dashed: error 1)",
+        title=f"answer error against cost (precision {precisions[0][0]:g}, faithful "
+        f"scatter {precisions[0][1]:g})\ndots: stops; dashed: error 1",
     )
     ax.legend()
     ax = axes[1]
@@ -373,8 +373,8 @@ def chart(cases: list[dict], path: Path) -> None:
     )
     ax.legend()
     fig.suptitle(
-        "Multi-fidelity GSMC (smoke 1/20 the cost, biased, 1.5x scatter) vs GSMC on the "
-        f"faithful deck (scatter = band), {len(cases)} cases"
+        "Multi-fidelity GSMC (smoke: 1/20 the cost, biased, scatter 1.5 bands) vs GSMC on "
+        f"the faithful deck alone; {len(cases)} cases (s: faithful scatter in bands)"
     )
     fig.tight_layout()
     fig.savefig(path, dpi=100)
