@@ -67,6 +67,26 @@ def test_the_faithful_mean_is_surer_where_faithful_runs_are():
     assert np.median(near) < 0.5 * np.median(far)
 
 
+def test_faithful_runs_make_the_faithful_mean_no_less_certain_than_they_alone_would():
+    """Scattered cheap runs, many faithful ones at the same sets: in the joint posterior
+    the faithful runs also pin the cheap term, so the faithful mean there is known at
+    least about as well as a faithful-only GP knows it (the recursive posterior,
+    rho^2 var_cheap + var_delta, keeps the cheap runs' scatter in it)."""
+    from orchestrator.calibrate.surrogate import Surface
+
+    x = qmc.Sobol(2, scramble=True, seed=5).random(16)
+    levels = two_levels(x, x, noise=0.3, seed=5)
+    surface = MultiFidelitySurface(levels, restarts=1)
+    alone = Surface(*levels[1], restarts=1)
+    _, joint_std = surface.predict_mean(x)
+    _, alone_std = alone.predict_mean(x)
+    recursive = np.sqrt(
+        surface.rho[0] ** 2 * surface.discrepancy(x, 0)[1] ** 2 + surface.discrepancy(x, 1)[1] ** 2
+    )
+    assert np.median(joint_std) <= 1.1 * np.median(alone_std)
+    assert np.median(joint_std) < np.median(recursive)
+
+
 def test_the_one_judge_and_the_acquisition_take_the_surface_as_they_take_a_surface(cokriged):
     space = Space.of({"a": (0.0, 1.0), "b": (0.0, 1.0)})
     x = np.array([[0.6, 0.4]])
