@@ -42,6 +42,9 @@ from orchestrator.calibrate.surrogate import Surface
 
 #: Prior standard deviation of each level's scale factor about 1.
 RHO_PRIOR_STD = 1.0
+#: The shortest length scale of a discrepancy (unit cube): a level's few runs cannot
+#: tell short wiggles of what it adds from its scatter.
+DISCREPANCY_MIN_LENGTH_SCALE = 0.3
 #: Rounds of the rho / hyperparameter coordinate ascent.
 ROUNDS = 3
 
@@ -221,12 +224,18 @@ def _fit_level(below: MultiFidelitySurface, x, y, floor, seed, restarts):
     y = np.asarray(y, float)
     m = below._recursive_mean(x)
     regressors = np.column_stack([np.ones_like(m), m])
+    smooth = {"min_length_scale": DISCREPANCY_MIN_LENGTH_SCALE}
     rho = _generalised_rho(regressors, y, np.eye(len(y)) * max(np.var(y), 1e-12))
     delta = None
     for k in range(ROUNDS):
         last = k == ROUNDS - 1
         delta = Surface(
-            x, y - rho * m, seed=seed, restarts=restarts if last else 0, min_noise_std=floor
+            x,
+            y - rho * m,
+            seed=seed,
+            restarts=restarts if last else 0,
+            min_noise_std=floor,
+            **smooth,
         )
         if last:
             break
@@ -234,7 +243,9 @@ def _fit_level(below: MultiFidelitySurface, x, y, floor, seed, restarts):
         updated = _generalised_rho(regressors, y, covariance)
         if abs(updated - rho) < 1e-3 * max(1.0, abs(rho)):
             rho = updated
-            delta = Surface(x, y - rho * m, seed=seed, restarts=restarts, min_noise_std=floor)
+            delta = Surface(
+                x, y - rho * m, seed=seed, restarts=restarts, min_noise_std=floor, **smooth
+            )
             break
         rho = updated
     return rho, delta

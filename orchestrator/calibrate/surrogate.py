@@ -35,7 +35,8 @@ def noise_floor(scatter: float, dof: int) -> float:
 class Surface:
     """A fitted surface: ``predict(unit_points) -> (mean, std)`` in the measure's units,
     ``std`` that of a new run; ``predict_mean`` gives the std of the noise-free mean.
-    ``min_noise_std``: the least run-to-run scatter to fit (measure units)."""
+    ``min_noise_std``: the least run-to-run scatter to fit (measure units);
+    ``min_length_scale``: the shortest length scale allowed (unit cube)."""
 
     def __init__(
         self,
@@ -45,6 +46,7 @@ class Surface:
         seed: int = 0,
         restarts: int = 2,
         min_noise_std: float = 0.0,
+        min_length_scale: float = MIN_LENGTH_SCALE,
     ):
         x_unit = np.atleast_2d(np.asarray(x_unit, dtype=float))
         y = np.asarray(y, dtype=float)
@@ -56,7 +58,7 @@ class Surface:
         low = max(MIN_NOISE, (min_noise_std / self.scale_) ** 2)
         high = max(1.0, 4.0 * low)
         kernel = ConstantKernel(1.0, (1e-2, 1e2)) * Matern(
-            length_scale=np.full(dim, 0.3), length_scale_bounds=(MIN_LENGTH_SCALE, 1e2), nu=2.5
+            length_scale=np.full(dim, 0.3), length_scale_bounds=(min_length_scale, 1e2), nu=2.5
         ) + WhiteKernel(max(1e-3, 1.5 * low), (low, high))
         self.model = GaussianProcessRegressor(
             kernel=kernel, normalize_y=False, n_restarts_optimizer=restarts, random_state=seed
