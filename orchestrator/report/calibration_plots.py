@@ -17,6 +17,7 @@ import numpy as np
 
 from orchestrator.calibrate.analysis import evaluate_bands
 from orchestrator.calibrate.base import FLOW_MEASURE, Calibrator, Result
+from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
 from orchestrator.inputs.parameters import PARAMETERS
 
 RESOLUTION = 121
@@ -321,10 +322,128 @@ def plot_convergence(calibrator: Calibrator, out_dir: str | Path) -> list[Path]:
     return save_figure(fig, out_dir, "convergence")
 
 
+def plot_fidelity_levels(
+    calibrator: MultiFidelityGSMC, result: Result, out_dir: str | Path, units: dict | None = None
+) -> list[Path]:
+    """A multi-fidelity calibration, ``fidelity_levels.png/.svg``: per measure the
+    cheapest rung's and the faithful rung's noise-free mean side by side, and faithful less
+    cheap (how wrong the cheap deck is, and where), on the slice through the answer of
+    the first two free parameters, every run marked at its rung; and the answer's
+    cumulative error and in-band probability against the cost spent."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    units = units or {}
+    space = calibrator.space
+    surfaces = calibrator.surfaces()
+    best = result.analysis.best
+    best_unit = space.to_unit([best])[0]
+    i, j = (0, 1) if space.dim > 1 else (0, None)
+    points, grid = _slice(space, best_unit, i, j)
+    measures = list(calibrator.targets)
+    cheap, faithful = calibrator.levels[0], calibrator.levels[-1]
+    fig, axes = plt.subplots(
+        len(measures) + 1, 3, figsize=(15, 4.0 * (len(measures) + 1)), squeeze=False
+    )
+    top = len(calibrator.levels) - 1
+    runs: dict[str, list[dict]] = {"cheap": [], "faithful": []}
+    for obs, level in zip(calibrator.observations, calibrator.observation_levels, strict=True):
+        if level in (0, top):
+            runs["cheap" if level == 0 else "faithful"].append(obs.params)
+    for row, name in zip(axes, measures, strict=False):
+        surface = surfaces[name]
+        low = surface.predict_mean_level(points, 0)[0]
+        high = surface.predict_mean_level(points, -1)[0]
+        unit = units.get(name, "")
+        titles = (
+            f"{name}: {cheap} (cheapest rung)",
+            f"{name}: {faithful} (the answer's rung)",
+            f"{faithful} - {cheap}; rho = {surface.rho[-1]:.2f}",
+        )
+        for ax, values, title in zip(row, (low, high, high - low), titles, strict=True):
+            _level_panel(fig, ax, space, grid, i, j, values, f"{title} [{unit}]".replace(" []", ""))
+            if j is not None:
+                _mark_runs(ax, space.names[i], space.names[j], runs, best, ax is axes[0][0])
+    _cost_panel(axes[-1], calibrator, result)
+    fig.tight_layout()
+    return save_figure(fig, out_dir, "fidelity_levels")
+
+
+def _mark_runs(ax, x_name, y_name, runs, best, legend):
+    """The cheapest rung's runs as dots, the faithful rung's as red squares, the answer."""
+    styles = {
+        "cheap": {"marker": ".", "color": "black", "ms": 4},
+        "faithful": {"marker": "s", "mec": "red", "mfc": "none", "ms": 6, "mew": 1.5},
+    }
+    for kind, params in runs.items():
+        if params:
+            xs = [p[x_name] for p in params]
+            ys = [p[y_name] for p in params]
+            ax.plot(xs, ys, ls="none", label=f"{kind} runs", **styles[kind])
+    ax.plot(best[x_name], best[y_name], "*", color="red", ms=14, mec="white", label="answer")
+    if legend:
+        ax.legend(fontsize=7, loc="upper right")
+
+
+def _level_panel(fig, ax, space, grid, i, j, values, title):
+    if j is None:
+        x = space.low[i] + grid[0] * space.span[i]
+        ax.plot(x, values, color="tab:blue")
+        ax.set_xlabel(axis_label(space.names[i]))
+    else:
+        gu, gv = grid
+        x = space.low[i] + gu * space.span[i]
+        y = space.low[j] + gv * space.span[j]
+        filled = ax.contourf(x, y, values.reshape(gu.shape), levels=14, cmap="viridis")
+        fig.colorbar(filled, ax=ax)
+        ax.set_xlabel(axis_label(space.names[i]))
+        ax.set_ylabel(axis_label(space.names[j]))
+    ax.set_title(title, fontsize=9)
+
+
+def _cost_panel(row, calibrator: MultiFidelityGSMC, result: Result):
+    """The answer's cumulative error and in-band probability after each round against
+    the cost spent (faithful-run equivalents); runs and cost per rung."""
+    left, middle, right = row
+    history = [h for h in calibrator.history if "cost" in h]
+    cost = [h["cost"] for h in history]
+    left.semilogy(cost, [max(h["best_cumulative_error"], 1e-3) for h in history], "o-")
+    left.axhline(len(calibrator.targets), color="black", ls="--", lw=1)
+    left.set(
+        xlabel="cost spent (runs of the faithful rung)",
+        ylabel="cumulative error at the answer",
+        title="the answer's error against the cost",
+    )
+    middle.plot(cost, [h["p_in_band"] for h in history], "o-", color="tab:green")
+    middle.axhline(calibrator.confidence, color="black", ls="--", lw=1)
+    middle.set(
+        xlabel="cost spent (runs of the faithful rung)",
+        ylabel="P(every measure in band) at the answer",
+        ylim=(-0.02, 1.02),
+        title="in-band probability against the cost",
+    )
+    extra = result.extra
+    names = list(extra["runs_per_level"])
+    x = np.arange(len(names))
+    right.bar(x - 0.2, [extra["runs_per_level"][n] for n in names], 0.4, label="runs")
+    right.bar(x + 0.2, [extra["cost_per_level"][n] for n in names], 0.4, label="cost")
+    right.set_xticks(x, names)
+    right.set_title("runs and cost per rung (cost in faithful runs)")
+    right.legend()
+
+
 def calibration_figures(
     calibrator: Calibrator, result: Result, out_dir: Path, units: dict[str, str]
 ) -> list[Path]:
-    """Every figure of a calibration: the surfaces with their bands, and its convergence."""
-    return plot_calibration(calibrator, result, out_dir, units=units) + plot_convergence(
+    """Every figure of a calibration: the surfaces with their bands, and its convergence;
+    a multi-fidelity one adds its rungs side by side (``plot_fidelity_levels``)."""
+    files = plot_calibration(calibrator, result, out_dir, units=units) + plot_convergence(
         calibrator, out_dir
     )
+    if isinstance(calibrator, MultiFidelityGSMC):
+        files += plot_fidelity_levels(calibrator, result, out_dir, units)
+    return files

@@ -90,3 +90,52 @@ def test_a_gsmc_calibration_keeps_its_rounds_panel(tmp_path, monkeypatch):
     titles = [ax.get_title() for ax in figures["convergence"].axes]
     assert "surrogate after each round" in titles
     assert _empty_panels(figures["convergence"]) == []
+
+
+def test_a_multi_fidelity_calibration_draws_its_rungs_side_by_side(tmp_path, monkeypatch):
+    """The cheap deck here reads 0.2 aor + 1 + 2 sliding below the faithful one: the
+    difference panel must show the faithful rung above the cheap one over the whole
+    slice, and the figure names both rungs, the learned rho and the cost per rung."""
+    import numpy as np
+
+    from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
+    from orchestrator.report.calibration_plots import calibration_figures
+
+    targets = {
+        "aor_deg": Target(value=angle(TRUTH), error=0.7),
+        "mass_kg": Target(value=mass(TRUTH), error=0.15),
+    }
+    cal = MultiFidelityGSMC(
+        SPACE,
+        targets,
+        levels=["smoke", "faithful"],
+        costs=[1.0, 10.0],
+        budget_cost=8,
+        batch=2,
+        restarts=0,
+    )
+    rng = np.random.default_rng(0)
+    while not cal.done and (asked := cal.ask()):
+        for params, level in zip(asked, cal.asked_levels, strict=True):
+            a, m = angle(params), mass(params)
+            if level == "smoke":
+                a, m = 0.8 * a - 1.0 - 2.0 * params["sliding_friction"], m - 0.2
+            noisy = {"aor_deg": a + 0.02 * rng.normal(), "mass_kg": m + 0.02 * rng.normal()}
+            cal.tell(params, noisy, level=level)
+    result = cal.result()
+    figures = _drawn_figures(monkeypatch)
+    calibration_figures(cal, result, tmp_path, units={"aor_deg": "deg"})
+    assert sorted(figures) == ["calibration", "convergence", "fidelity_levels"]
+    fig = figures["fidelity_levels"]
+    assert _empty_panels(fig) == []
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    rho = result.extra["rho"]["aor_deg"][-1]
+    assert f"faithful - smoke; rho = {rho:.2f} [deg]" in titles
+    assert "aor_deg: smoke (cheapest rung) [deg]" in titles
+    difference = next(ax for ax in fig.axes if ax.get_title().startswith("faithful - smoke"))
+    filled = difference.collections[0]
+    assert min(filled.levels) > -0.5  # the faithful deck above the cheap one throughout
+    bars = next(ax for ax in fig.axes if ax.get_title().startswith("runs and cost per rung"))
+    heights = [p.get_height() for p in bars.patches]
+    runs = result.extra["runs_per_level"]
+    assert heights[:2] == [runs["smoke"], runs["faithful"]]
