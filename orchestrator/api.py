@@ -293,7 +293,8 @@ def measure_photo(
 
 
 def ask(source, overrides: list[str] | None, state: Path, n: int | None = None) -> list[dict]:
-    """The next parameter sets to run, given everything told into ``state`` so far."""
+    """The next parameter sets to run, given everything told into ``state`` so far; a
+    multi-fidelity calibration adds each set's ``level`` (the rung to run it at)."""
     return statefile.ask_batch(source, overrides, state, n)
 
 
@@ -304,9 +305,12 @@ def tell(
     params: dict[str, float],
     measures: dict[str, Any] | None = None,
     failed: str | None = None,
+    level: str | None = None,
+    cost: float | None = None,
 ) -> int:
-    """Record one parameter set's measures (or its failure kind) in ``state``."""
-    return statefile.tell_batch(source, overrides, state, params, measures, failed)
+    """Record one parameter set's measures (or its failure kind) in ``state``; ``level``
+    (and ``cost``) for a multi-fidelity calibration, as ``ask`` gave the set."""
+    return statefile.tell_batch(source, overrides, state, params, measures, failed, level, cost)
 
 
 def state_result(source, overrides: list[str] | None, state: Path) -> Result:

@@ -1,6 +1,10 @@
 """Ask/tell through a state file, for batch scripts on clusters: ``demcal ask`` prints the
 next parameter sets, ``demcal tell`` records one result; the calibrator is rebuilt from
-the file each time, so the scripts hold no state of their own."""
+the file each time, so the scripts hold no state of their own.
+
+A multi-fidelity calibration (``calibration.fidelities``) asks each set at a rung: the
+set ``ask`` prints carries it as ``level`` (run the set with that rung's overrides), and
+``tell`` takes it back with the run's ``cost`` when the rung gives none."""
 
 from __future__ import annotations
 
@@ -9,7 +13,9 @@ from pathlib import Path
 
 from orchestrator.calibrate.base import Calibrator, Result
 from orchestrator.calibrate.factorial import Factorial
+from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
 from orchestrator.calibrate.loop import make_calibrator
+from orchestrator.errors import ConfigError
 from orchestrator.workflow.load import load_workflow
 
 
@@ -20,8 +26,18 @@ def _state_calibrator(source, overrides, state: Path) -> tuple[Calibrator, dict]
     if isinstance(calibrator, Factorial):
         calibrator.ask()
     for obs in data["observations"]:
-        calibrator.tell(obs["parameters"], obs.get("measures"), failed=obs.get("failed"))
+        calibrator.tell(
+            obs["parameters"], obs.get("measures"), failed=obs.get("failed"), **_at(obs)
+        )
     return calibrator, data
+
+
+def _at(told: dict) -> dict:
+    """The level and cost of a told run, as ``tell`` takes them (none without a level)."""
+    at = {"level": told["level"]} if told.get("level") is not None else {}
+    if told.get("cost") is not None:
+        at["cost"] = told["cost"]
+    return at
 
 
 def ask_batch(source, overrides, state: Path, n: int | None = None) -> list[dict[str, float]]:
@@ -31,17 +47,43 @@ def ask_batch(source, overrides, state: Path, n: int | None = None) -> list[dict
         told = {tuple(o.params.values()) for o in calibrator.observations}
         todo = [p for p in calibrator.grid if tuple(p.values()) not in told]
         return todo[:n] if n else todo
-    return calibrator.ask(n)
+    asked = calibrator.ask(n)
+    if isinstance(calibrator, MultiFidelityGSMC):
+        return [
+            {**p, "level": level} for p, level in zip(asked, calibrator.asked_levels, strict=True)
+        ]
+    return asked
 
 
 def tell_batch(
-    source, overrides, state: Path, params: dict, measures: dict | None, failed: str | None
+    source,
+    overrides,
+    state: Path,
+    params: dict,
+    measures: dict | None,
+    failed: str | None,
+    level: str | None = None,
+    cost: float | None = None,
 ) -> int:
-    """Record one result in ``state`` (validated by the calibrator); returns the count."""
+    """Record one result in ``state`` (validated by the calibrator); returns the count.
+    ``level`` and ``cost``: the rung the set ran at and the run's cost, for a
+    multi-fidelity calibration (refused by any other)."""
     state = Path(state)
     calibrator, data = _state_calibrator(source, overrides, state)
-    calibrator.tell(params, measures, failed=failed)
-    data["observations"].append({"parameters": params, "measures": measures, "failed": failed})
+    if level is None and "level" in params:
+        level = params["level"]  # the set as ask printed it
+    params = {k: v for k, v in params.items() if k != "level"}
+    told = {"parameters": params, "measures": measures, "failed": failed}
+    if level is not None or cost is not None:
+        if not isinstance(calibrator, MultiFidelityGSMC):
+            raise ConfigError(
+                f"tell: level={level!r} / cost={cost!r} are for a multi-fidelity calibration "
+                "(calibration.fidelities); this one has a single rung",
+                field="level",
+            )
+        told |= {"level": level, "cost": cost}
+    calibrator.tell(params, measures, failed=failed, **_at(told))
+    data["observations"].append(told)
     state.write_text(json.dumps(data, indent=2))
     return len(data["observations"])
 

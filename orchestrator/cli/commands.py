@@ -228,7 +228,7 @@ def ask(workflow, overrides, state, count, show_result) -> int:
     return 0
 
 
-def tell(workflow, overrides, state, params, measures, failed) -> int:
+def tell(workflow, overrides, state, params, measures, failed, level, cost) -> int:
     """Record what one parameter set measured (or how it failed) in the state file."""
     from orchestrator import api
 
@@ -239,6 +239,8 @@ def tell(workflow, overrides, state, params, measures, failed) -> int:
         _json("--params", params),
         _json("--measures", measures) if measures is not None else None,
         failed,
+        level,
+        cost,
     )
     _err(formatting.told(told, state))
     return 0

@@ -107,6 +107,16 @@ TELL = [
     click.option("--params", required=True, help='JSON: {"sliding_friction": 0.4, ...}'),
     click.option("--measures", help='JSON: {"aor_deg": 31.2, ...}'),
     click.option("--failed", metavar="KIND", help="The run failed (e.g. unstable)."),
+    click.option(
+        "--level",
+        metavar="RUNG",
+        help="Multi-fidelity: the rung the set ran at (the level ask printed).",
+    ),
+    click.option(
+        "--cost",
+        type=float,
+        help="Multi-fidelity: the run's cost (e.g. its particle-steps), when the rung has none.",
+    ),
 ]
 REPORT = [OUT_DIR]
 FIDELITY = [

@@ -78,3 +78,51 @@ def test_tell_a_failure_is_recorded(workflow, tmp_path, capsys):
     )
     saved = json.loads(state.read_text())["observations"]
     assert saved == [{"parameters": json.loads(params), "measures": None, "failed": "unstable"}]
+
+
+def test_a_multi_fidelity_batch_loop_runs_each_set_at_the_rung_ask_names(
+    workflow, tmp_path, capsys
+):
+    """ask prints each set with its rung (level); tell takes the set back as printed. The
+    cheap rung reads the angle 3 deg low: the answer must still be the faithful one."""
+    data = yaml.safe_load(workflow.read_text())
+    data["calibration"] = {
+        "method": "gsmc",
+        "budget_cost": 10,
+        "batch": 2,
+        "seed": 0,
+        "fidelities": [
+            {"name": "smoke", "overrides": {}, "cost": 1.0},
+            {"name": "faithful", "overrides": {}, "cost": 10.0},
+        ],
+    }
+    workflow.write_text(yaml.safe_dump(data))
+    state = tmp_path / "state.json"
+    levels = set()
+    while batch := json.loads(call(capsys, "ask", str(workflow), "--state", str(state))):
+        for asked in batch:
+            levels.add(asked["level"])
+            low = 3.0 if asked["level"] == "smoke" else 0.0
+            measures = {"aor_deg": float(angle(asked)) - low, "heap_height_m": float(mass(asked))}
+            call(
+                capsys,
+                *("tell", str(workflow), "--state", str(state)),
+                *("--params", json.dumps(asked), "--measures", json.dumps(measures)),
+            )
+    result = json.loads(call(capsys, "ask", str(workflow), "--state", str(state), "--result"))
+    assert levels == {"smoke", "faithful"}
+    told = json.loads(state.read_text())["observations"]
+    assert {o["level"] for o in told} == levels
+    assert result["runs_per_level"]["smoke"] > result["runs_per_level"]["faithful"] >= 1
+    assert abs(float(angle(result["parameters"])) - float(angle(TRUTH))) <= 0.7
+
+
+def test_a_level_told_to_a_single_rung_calibration_is_refused(workflow, tmp_path, capsys):
+    params = json.dumps({"sliding_friction": 0.3, "rolling_friction": 0.2})
+    measures = json.dumps({"aor_deg": 30.0, "heap_height_m": 3.0})
+    argv = ["tell", str(workflow), "--state", str(tmp_path / "s.json"), "--params", params]
+    status = main([*argv, "--measures", measures, "--level", "smoke"])
+    assert status != 0
+    err = capsys.readouterr().err
+    assert "level='smoke'" in err and "calibration.fidelities" in err
+    assert not (tmp_path / "s.json").exists()
