@@ -31,6 +31,7 @@ from scipy.stats import qmc
 
 from orchestrator.calibrate import acquire
 from orchestrator.calibrate.base import Calibrator, Result
+from orchestrator.calibrate.objective import cumulative_error
 from orchestrator.errors import ConfigError
 
 
@@ -227,15 +228,15 @@ class GSMC(Calibrator):
             return f"budget of {self.budget} runs spent"
         return None
 
+    def answer_runs(self) -> list:
+        """The runs the best observed set is chosen from: every complete one."""
+        return [o for o in self.observations if o.ok]
+
     def result(self) -> Result:
         analysis = self.analyse()
-        complete = [o for o in self.observations if o.ok]
         best = min(
-            complete,
-            key=lambda o: sum(
-                self.weights.get(n, 1.0) * ((float(o.measures[n]) - t.value) / t.error) ** 2
-                for n, t in self.targets.items()
-            ),
+            self.answer_runs(),
+            key=lambda o: cumulative_error(o.measures, self.targets, self.weights),
         )
         reason = self.stop_reason or "stopped by the caller"
         if not self._stop_reason:

@@ -39,7 +39,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from orchestrator.calibrate import acquire
-from orchestrator.calibrate.base import MIN_RUNS, Calibrator, Result
+from orchestrator.calibrate.base import MIN_RUNS, Calibrator
 from orchestrator.calibrate.gsmc import GSMC, initial_size
 from orchestrator.calibrate.multifidelity import MultiFidelitySurface
 from orchestrator.calibrate.surrogate import noise_floor
@@ -364,46 +364,25 @@ class MultiFidelityGSMC(GSMC):
             return self._stop_reason
         return None
 
-    def result(self) -> Result:
-        analysis = self.analyse()
+    def answer_runs(self) -> list:
+        """The best observed set is chosen from the faithful rung's complete runs."""
         top = len(self.levels) - 1
-        complete = [
+        return [
             o
             for o, k in zip(self.observations, self.observation_levels, strict=True)
             if k == top and o.ok
         ]
-        best = min(
-            complete,
-            key=lambda o: sum(
-                self.weights.get(n, 1.0) * ((float(o.measures[n]) - t.value) / t.error) ** 2
-                for n, t in self.targets.items()
-            ),
-        )
-        reason = self.stop_reason or "stopped by the caller"
-        if not self._stop_reason:
-            reason += f" (the answer is in every band with probability {analysis.probability:.3f})"
-        surfaces = self.surfaces()
-        relative = self.relative_costs()
+
+    def result_extra(self) -> dict:
         runs = self.runs_per_level()
-        return Result(
-            method=self.method,
-            analysis=analysis,
-            runs=self.runs,
-            failed=self.failures,
-            stop_reason=reason,
-            extra={
-                "best_observed": {"parameters": best.params, "measures": best.measures},
-                "history": self.history,
-                "repeats": self.repeats,
-                "confidence": self.confidence,
-                "precision": self.precision,
-                "levels": list(self.levels),
-                "runs_per_level": runs,
-                "cost_per_run": {n: self.cost_per_run(k) for k, n in enumerate(self.levels)},
-                "cost_per_level": {n: runs[n] * relative[k] for k, n in enumerate(self.levels)},
-                "cost": self.spent_cost,
-                "budget_cost": self.budget_cost,
-                "rho": {name: list(s.rho) for name, s in surfaces.items()},
-                **self.result_extra(),
-            },
-        )
+        relative = self.relative_costs()
+        return {
+            "levels": list(self.levels),
+            "runs_per_level": runs,
+            "cost_per_run": {n: self.cost_per_run(k) for k, n in enumerate(self.levels)},
+            "cost_per_level": {n: runs[n] * relative[k] for k, n in enumerate(self.levels)},
+            "cost": self.spent_cost,
+            "budget_cost": self.budget_cost,
+            "rho": {name: list(s.rho) for name, s in self.surfaces().items()},
+            **super().result_extra(),
+        }
