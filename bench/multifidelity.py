@@ -36,6 +36,7 @@ from pathlib import Path
 import mf_surface as models
 import numpy as np
 import problems
+import tables
 
 HERE = Path(__file__).resolve().parent
 SEEDS = (0, 1, 2, 3, 4)
@@ -258,12 +259,7 @@ def table(rows: list[dict]) -> str:
                 r["rho"],
             )
         )
-    widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(heads)]
-    lines = ["  ".join(h.ljust(w) for h, w in zip(heads, widths, strict=True))]
-    lines.append("-" * len(lines[0]))
-    for b in body:
-        lines.append("  ".join(c.ljust(w) for c, w in zip(b, widths, strict=True)).rstrip())
-    return "\n".join(lines)
+    return tables.aligned(heads, body)
 
 
 def goals(rows: list[dict]) -> list[str]:

@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 import problems
+import tables
 
 HERE = Path(__file__).resolve().parent
 PROBLEMS = ("crossing", "three", "failing", "ill_posed")
@@ -277,12 +278,7 @@ def table(rows: list[dict]) -> str:
                 r["verdicts"],
             )
         )
-    widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(heads)]
-    lines = ["  ".join(h.ljust(w) for h, w in zip(heads, widths, strict=True))]
-    lines.append("-" * len(lines[0]))
-    for b in body:
-        lines.append("  ".join(c.ljust(w) for c, w in zip(b, widths, strict=True)).rstrip())
-    return "\n".join(lines)
+    return tables.aligned(heads, body)
 
 
 def goals(cases: list[dict]) -> list[str]:

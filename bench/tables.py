@@ -1,0 +1,16 @@
+"""Plain-text tables the benchmarks print (standard library only: both Python
+environments, demcal's and the peers', may import it)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+def aligned(heads: Sequence[str], body: Sequence[Sequence[str]]) -> str:
+    """Columns padded to their widest cell, a rule under the header."""
+    widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(heads)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(heads, widths, strict=True))]
+    lines.append("-" * len(lines[0]))
+    for b in body:
+        lines.append("  ".join(c.ljust(w) for c, w in zip(b, widths, strict=True)).rstrip())
+    return "\n".join(lines)
