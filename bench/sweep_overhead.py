@@ -126,7 +126,8 @@ def engine_argv_env(deck: Path):
 
 
 def loop_times(log: Path) -> list[tuple[float, int, int]]:
-    """(loop time s, steps, atoms) of every ``run`` in a LIGGGHTS log."""
+    """(loop time s, steps, atoms) of every ``run`` in a LIGGGHTS log: the raw bed's
+    timed run is its last."""
     import re
 
     pattern = re.compile(
@@ -201,9 +202,12 @@ def by_sweep(deck: str, scratch: Path, workers: int = 1, seeds: int = 1) -> dict
 
 
 def engine_work(log: Path, wall: float) -> dict:
-    runs = loop_times(log)
-    steps = sum(s * a for _, s, a in runs)
-    loop = sum(t for t, _, _ in runs)
+    """Particle-steps and loop time of a run's log, read as the runner reads them."""
+    from orchestrator.io.enginelog import parse_log, particle_steps
+
+    text = log.read_text(errors="replace")
+    steps = particle_steps(text)
+    loop = parse_log(text).loop_time_s
     return {
         "particle_steps": steps,
         "loop_s": loop,
@@ -255,25 +259,21 @@ def mean_sd(values: list[float]) -> tuple[float, float]:
     return statistics.fmean(values), statistics.stdev(values) if len(values) > 1 else 0.0
 
 
+def outside_loop_ratio(pair: dict) -> float:
+    """1 + (the sweep's time outside the engine's loop less the hand run's) / hand wall:
+    the loop slows and speeds with the machine's load, the rest much less."""
+    sweep, hand = pair["sweep"], pair["hand"]
+    extra = (sweep["wall_s"] - sweep["loop_s"]) - (hand["wall_s"] - hand["loop_s"])
+    return 1.0 + extra / hand["wall_s"]
+
+
 def summarise(data: dict) -> list[dict]:
     rows = []
     bed = [r["bed"]["mps"] for r in data["rounds"]]
     for deck in data["decks"]:
         pairs = [r["decks"][deck] for r in data["rounds"]]
         ratio = mean_sd([p["ratio"] for p in pairs])
-        # The time outside the engine's loop, sweep less by hand, over the hand wall: the
-        # loop itself slows and speeds with the machine's load, the rest much less.
-        outside = mean_sd(
-            [
-                1.0
-                + (
-                    (p["sweep"]["wall_s"] - p["sweep"]["loop_s"])
-                    - (p["hand"]["wall_s"] - p["hand"]["loop_s"])
-                )
-                / p["hand"]["wall_s"]
-                for p in pairs
-            ]
-        )
+        outside = mean_sd([outside_loop_ratio(p) for p in pairs])
         hand = mean_sd([p["hand"]["wall_s"] for p in pairs])
         rows.append(
             {
@@ -348,15 +348,7 @@ def chart(data: dict, rows: list[dict], path: Path) -> None:
     for k, deck in enumerate(data["decks"]):
         pairs = [r["decks"][deck] for r in data["rounds"]]
         raw = [p["ratio"] for p in pairs]
-        outside = [
-            1.0
-            + (
-                (p["sweep"]["wall_s"] - p["sweep"]["loop_s"])
-                - (p["hand"]["wall_s"] - p["hand"]["loop_s"])
-            )
-            / p["hand"]["wall_s"]
-            for p in pairs
-        ]
+        outside = [outside_loop_ratio(p) for p in pairs]
         left.scatter(
             [k - 0.12] * len(raw),
             raw,
