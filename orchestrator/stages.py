@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import logging
 import threading
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,6 +42,8 @@ class StageResult:
     fixed: dict[str, float]  # what earlier stages had fixed when it ran
     details: dict[str, Any] = field(default_factory=dict)
     out_dir: str = ""
+    #: Wall time of the run that finished the stage (a resumed stage: since the resume).
+    wall_s: float | None = None
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -133,7 +136,9 @@ def run_stages(
         result = _finished(stage_dir, stamp)
         if result is None:
             log.info("stage %s (%s) in %s", stage.name, stage.method, stage_dir)
+            started = time.monotonic()
             result = RUNNERS[stage.method](sub, stage, dict(fixed), stage_dir, sweep_options)
+            result.wall_s = time.monotonic() - started
             if sweep_options["stop"].is_set():
                 staged.stopped_at, staged.message = stage.name, "stopped on request"
                 break

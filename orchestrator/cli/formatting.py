@@ -215,8 +215,10 @@ def staged(result: StagedCalibration, fmt: str) -> str:
     lines = []
     for stage in data["stages"]:
         values = _values(stage["values"]) or "-"
+        wall = f"  ({stage['wall_s']:.0f} s)" if stage.get("wall_s") is not None else ""
         lines.append(
             f"stage {stage['name']:<14} {stage['method']:<9} {stage['verdict']:<13} {values}"
+            f"{wall}"
         )
     lines.append("final: " + _values(data["final_parameters"]))
     if data["message"]:

@@ -75,6 +75,7 @@ def write_report(out_dir: str | Path) -> list[Path]:
                 "method": s["method"],
                 "verdict": s["verdict"],
                 "values": s["values"],
+                "wall_s": s["wall_s"],
                 "warnings": {w["kind"]: w["runs"] for w in s["warnings"]},
             }
             for s in sections
@@ -127,6 +128,7 @@ def _stage_section(stage: dict[str, Any]) -> dict[str, Any]:
         "verdict": stage["verdict"],
         "values": stage.get("values", {}),
         "fixed": stage.get("fixed", {}),
+        "wall_s": stage.get("wall_s"),
         "extents": details.get("feasible_extent", {}),
         "predicted": details.get("predicted", {}),
         "advice": details.get("advice", ""),
@@ -227,12 +229,13 @@ def _markdown(summary: dict) -> str:
     lines = [
         f"# {summary['workflow']}",
         "",
-        "| stage | method | verdict | values |",
-        "| --- | --- | --- | --- |",
+        "| stage | method | verdict | values | wall s |",
+        "| --- | --- | --- | --- | --- |",
     ]
     for s in summary["stages"]:
         values = ", ".join(f"{k}={v:.4g}" for k, v in s["values"].items()) or "-"
-        lines.append(f"| {s['name']} | {s['method']} | {s['verdict']} | {values} |")
+        wall = "-" if s.get("wall_s") is None else f"{s['wall_s']:.0f}"
+        lines.append(f"| {s['name']} | {s['method']} | {s['verdict']} | {values} | {wall} |")
     for s in summary["stages"]:
         if s["warnings"]:
             counts = ", ".join(f"{k} in {n} runs" for k, n in s["warnings"].items())

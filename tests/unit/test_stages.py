@@ -109,3 +109,20 @@ def test_stage_errors_name_the_stage_and_field(edit, message):
     with pytest.raises(ConfigError, match=message) as info:
         load_workflow(data)
     assert "stages[3]" in str(info.value)
+
+
+def test_each_stage_records_its_own_wall_time_and_a_rerun_keeps_it(monkeypatch, tmp_path):
+    """Each stage's wall time is its own span of the clock (the second stage took 30 s),
+    and a rerun that skips finished stages reports what they took, not zero."""
+    ticks = iter([0.0, 1.0, 10.0, 40.0, 50.0, 51.0, 60.0, 61.0, 70.0, 71.0])
+
+    def runner(sub, stage, fixed, stage_dir, options):
+        return StageResult(stage.name, stage.method, "assigned", {}, fixed, {}, str(stage_dir))
+
+    monkeypatch.setattr(stages.time, "monotonic", lambda: next(ticks))
+    monkeypatch.setattr(stages, "RUNNERS", dict.fromkeys(stages.RUNNERS, runner))
+    staged = run_stages(STAGED, out=tmp_path)
+    assert [s.wall_s for s in staged.stages] == [1.0, 30.0, 1.0, 1.0, 1.0]
+    monkeypatch.setattr(stages.time, "monotonic", lambda: 1e9)
+    again = run_stages(STAGED, out=tmp_path)
+    assert [s.wall_s for s in again.stages] == [1.0, 30.0, 1.0, 1.0, 1.0]
