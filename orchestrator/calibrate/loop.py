@@ -16,7 +16,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +34,7 @@ from orchestrator.sweep.design import repeat_seeds
 from orchestrator.sweep.launcher import run_sweep
 from orchestrator.sweep.ledger import Ledger
 from orchestrator.sweep.plan import executor_config
+from orchestrator.sweep.run_warnings import WarningCount, folder_warnings
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.overrides import apply_override, override_item
 from orchestrator.workflow.schema import Workflow
@@ -58,6 +59,9 @@ class Calibration:
     files: list[Path]
     wall_time_s: float
     stopped: bool = False
+    #: what the calibration's runs warned, by kind: a deck that tripped its own checks
+    #: (overlap, particles across) in every run must not read as a clean calibration
+    warnings: list[WarningCount] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -66,6 +70,10 @@ class Calibration:
             "files": [str(p) for p in self.files],
             "wall_time_s": self.wall_time_s,
             "stopped": self.stopped,
+            "warnings": {
+                w.kind: {"runs": w.runs, "count": w.count, "meaning": w.meaning}
+                for w in self.warnings
+            },
         }
 
 
@@ -405,7 +413,13 @@ def _report(calibrator, workflow, out_dir, start, stopped, figures) -> Calibrati
     }
     files = figures(calibrator, result, target, units) if figures is not None else []
     calibration = Calibration(
-        result, calibrator, out_dir, files, time.monotonic() - start, stopped=stopped
+        result,
+        calibrator,
+        out_dir,
+        files,
+        time.monotonic() - start,
+        stopped=stopped,
+        warnings=folder_warnings(out_dir),
     )
     payload = {
         **calibration.to_json(),

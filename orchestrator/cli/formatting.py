@@ -203,6 +203,8 @@ def calibration(result: Calibration, fmt: str) -> str:
         )
     if data["advice"]:
         lines.append(f"advice: {data['advice']}")
+    for kind, w in data.get("warnings", {}).items():
+        lines.append(f"warning: {kind} in {w['runs']} of {data['runs']} runs ({w['meaning']})")
     lines.append(f"report: {result.out_dir / CALIBRATION_DIR}")
     return "\n".join(lines) + "\n"
 
@@ -217,8 +219,7 @@ def staged(result: StagedCalibration, fmt: str) -> str:
         values = _values(stage["values"]) or "-"
         wall = f"  ({stage['wall_s']:.0f} s)" if stage.get("wall_s") is not None else ""
         lines.append(
-            f"stage {stage['name']:<14} {stage['method']:<9} {stage['verdict']:<13} {values}"
-            f"{wall}"
+            f"stage {stage['name']:<14} {stage['method']:<9} {stage['verdict']:<13} {values}{wall}"
         )
     lines.append("final: " + _values(data["final_parameters"]))
     if data["message"]:

@@ -50,8 +50,8 @@ from orchestrator.layout import (
     QUALIFY_SUMMARY,
     QUALIFY_TABLE,
 )
-from orchestrator.run.rundir import RunDir
 from orchestrator.sweep.launcher import Progress, run_sweep
+from orchestrator.sweep.run_warnings import count_warnings
 from orchestrator.workflow.load import load_workflow
 
 log = logging.getLogger(__name__)
@@ -317,21 +317,9 @@ def run_qualification(
 
 
 def _warnings(rows: list[dict], out_dir: Path) -> Counter:
-    """The warnings the complete runs raised, counted by kind."""
-    counted: Counter = Counter()
-    for row in rows:
-        if row["status"] != "complete":
-            continue
-        stored = RunDir(out_dir / row["run_dir"]).result() or {}
-        counted.update(warning_kind(str(w)) for w in stored.get("warnings", []))
-    return counted
-
-
-def warning_kind(text: str) -> str:
-    """A warning's kind, for counting: its text before the first colon (the flag, or the
-    field a sizing note is about), marked as such for the particles-across note."""
-    head = text.split(":", 1)[0]
-    return f"{head} < 10 d across" if "particle diameters across" in text else head
+    """The warnings the complete runs raised: sentences by kind (``sweep.run_warnings``)."""
+    complete = [row["id"] for row in rows if row["status"] == "complete"]
+    return Counter({w.kind: w.count for w in count_warnings(out_dir, complete)})
 
 
 def write_report(result: Qualification) -> list[Path]:

@@ -31,8 +31,8 @@ from orchestrator.layout import (
     WORKFLOW_COPY,
     ledger_path,
 )
-from orchestrator.report.run_warnings import folder_warnings
 from orchestrator.sweep.ledger import Ledger
+from orchestrator.sweep.run_warnings import folder_warnings
 from orchestrator.workflow.replicates import DEFAULT_CONFIDENCE, band
 
 TEMPLATE_NAME = "report.html.j2"

@@ -68,3 +68,20 @@ def test_fidelities_need_gsmc_and_two_distinct_rungs(tmp_path):
         data = workflow_data(calibration=calibration, design=None)
         with pytest.raises(ConfigError, match=match):
             load_workflow(data)
+
+
+def test_a_calibration_lists_the_warnings_its_runs_raised_counted(tmp_path):
+    """Issue 18 item 2: the 150-sphere cylinder is under 10 particles across in every
+    run; the result says so once, with the count, and the CLI prints it."""
+    from orchestrator import api
+    from orchestrator.cli.formatting import calibration as shown
+    from tests.fake_engine import fake_engine
+
+    engine = fake_engine(tmp_path / "engine")
+    calibration = api.calibrate(
+        calibration_workflow(tmp_path, engine), out=tmp_path / "out", workers=2
+    )
+    warned = calibration.to_json()["warnings"]
+    runs = calibration.result.runs
+    assert warned["particles_across"]["runs"] == runs > 0
+    assert f"warning: particles_across in {runs} of {runs} runs" in shown(calibration, "text")

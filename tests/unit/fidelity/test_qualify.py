@@ -283,10 +283,7 @@ def test_the_qualification_measures_the_known_answer_and_a_rerun_runs_nothing(ta
     assert steps == pytest.approx(2 * q.cost(AS_GIVEN)[0])
     assert q.cost("timestep_fraction=0.1")[0] == pytest.approx(2 * q.cost(AS_GIVEN)[0])
     given = next(c for c in q.costs if c.rung == AS_GIVEN and c.set == "low")
-    assert given.warnings == {
-        "not settled within fidelity.settle_max_time_s": 5,
-        "geometry.diameter < 10 d across": 5,
-    }
+    assert given.warnings == {"not_settled": 5, "particles_across": 5}
 
     folder = out / "qualify" / "lifting_cylinder"
     assert sorted(p.name for p in folder.iterdir()) == [

@@ -152,7 +152,7 @@ def test_every_warning_the_code_raises_has_a_kind():
     from orchestrator.experiments.base import particles_across_warning
     from orchestrator.experiments.rotating_drum import froude_warning
     from orchestrator.measures.overlap import overlap_warning
-    from orchestrator.report.run_warnings import warning_kind
+    from orchestrator.sweep.run_warnings import warning_kind
 
     assert warning_kind(overlap_warning(0.2)) == "overlap_too_large"
     assert warning_kind(particles_across_warning("width", 0.01, 0.004)) == "particles_across"

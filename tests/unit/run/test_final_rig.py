@@ -192,8 +192,8 @@ def test_a_rig_that_cannot_be_converted_is_a_paraview_warning_of_its_kind(tmp_pa
     measures; the report counts the sentence with the missing final.vtp."""
     from orchestrator.errors import Error
     from orchestrator.layout import FINAL_RIG_VTP_NAMES
-    from orchestrator.report.run_warnings import warning_kind
     from orchestrator.run.paraview import write_final_rig
+    from orchestrator.sweep.run_warnings import warning_kind
 
     (tmp_path / "final_drum_10.stl").write_text("solid LIGGGHTS_STL_EXPORT\nendsolid\n")
     with pytest.raises(Error, match="no triangles"):

@@ -1,14 +1,16 @@
-"""The warnings a folder's runs raised, counted by kind, for the report.
+"""The warnings a folder's runs raised, counted by kind: for a calibration's result, a
+qualification's cost table and the report.
 
 A run keeps its warnings as sentences in ``result.json`` (rendering, engine and final
-frame checks add them). The report groups them by kind, so that a stage whose 40 runs
-all sat below 10 particles across reads as one line, not 40.
+frame checks add them). They are grouped by kind, so that a stage whose 40 runs all sat
+below 10 particles across reads as one line, not 40.
 """
 
 from __future__ import annotations
 
 import json
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,19 +93,25 @@ def folder_warnings(out_dir: str | Path) -> list[WarningCount]:
         return []
     with Ledger.of(out_dir, create=False) as ledger:
         ids = [row["id"] for row in ledger.rows() if row["status"] in ("complete", "failed")]
+    return count_warnings(out_dir, ids)
+
+
+def count_warnings(out_dir: str | Path, run_ids: Iterable[str]) -> list[WarningCount]:
+    """The warnings of the runs ``run_ids`` of ``out_dir``, by kind (most runs first); a run
+    without a readable ``result.json`` counts none."""
     runs: dict[str, int] = {}
     counts: dict[str, int] = {}
     examples: dict[str, str] = {}
-    for run_id in ids:
+    for run_id in run_ids:
         try:
-            result = json.loads((run_dir(out_dir, run_id) / RUN_RESULT_NAME).read_text())
+            result = json.loads((run_dir(Path(out_dir), run_id) / RUN_RESULT_NAME).read_text())
         except (FileNotFoundError, json.JSONDecodeError):
             continue
         seen = set()
         for message in result.get("warnings") or []:
-            kind = warning_kind(message)
+            kind = warning_kind(str(message))
             counts[kind] = counts.get(kind, 0) + 1
-            examples.setdefault(kind, message)
+            examples.setdefault(kind, str(message))
             seen.add(kind)
         for kind in seen:
             runs[kind] = runs.get(kind, 0) + 1
