@@ -14,3 +14,10 @@ def aligned(heads: Sequence[str], body: Sequence[Sequence[str]]) -> str:
     for b in body:
         lines.append("  ".join(c.ljust(w) for c, w in zip(b, widths, strict=True)).rstrip())
     return "\n".join(lines)
+
+
+def markdown(heads: Sequence[str], body: Sequence[Sequence[str]]) -> str:
+    """A GitHub-flavoured markdown table (the READMEs take these as they are)."""
+    lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    lines += ["| " + " | ".join(row) + " |" for row in body]
+    return "\n".join(lines)
