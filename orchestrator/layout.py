@@ -50,6 +50,7 @@ STAGES_SUMMARY = "stages.json"
 FIDELITY_DIR = "fidelity"
 FIDELITY_TABLE = "fidelity.csv"
 FIDELITY_SUMMARY = "fidelity.json"
+FIDELITY_MD = "fidelity.md"
 
 QUALIFY_DIR = "qualify"
 QUALIFY_TABLE = "qualify.csv"

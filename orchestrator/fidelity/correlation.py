@@ -254,6 +254,8 @@ class FidelitiesChoice:
     faithful: Level
     reason: str = ""
     notes: list[str] = field(default_factory=list)
+    #: The faithful level is the knob's reference rung (the deck as given was rejected).
+    faithful_is_reference: bool = False
 
     @property
     def levels(self) -> list[Level] | None:
@@ -266,6 +268,7 @@ class FidelitiesChoice:
             "faithful_rung": self.faithful.rung,
             "cheap_particle_steps": self.cheap.particle_steps if self.cheap else None,
             "faithful_particle_steps": self.faithful.particle_steps,
+            "faithful_is_reference": self.faithful_is_reference,
             "reason": self.reason,
             "notes": list(self.notes),
         }
@@ -337,7 +340,9 @@ def choose_fidelities(
     cheap = Level(level_name(best.rung), best.overrides, best.rung, best.particle_steps)
     if cheap.name == faithful.name:
         cheap = Level(f"{cheap.name}_cheap", cheap.overrides, cheap.rung, cheap.particle_steps)
-    return FidelitiesChoice(cheap, faithful, notes=notes)
+    return FidelitiesChoice(
+        cheap, faithful, notes=notes, faithful_is_reference=best.knob in rejected
+    )
 
 
 def as_given_verdicts(

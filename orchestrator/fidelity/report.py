@@ -14,13 +14,23 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from orchestrator.errors import ConfigError
 from orchestrator.experiments.base import GENERIC_MEASURES
 from orchestrator.fidelity.combination import CombinationRun
+from orchestrator.fidelity.correlation import (
+    FOLLOWS,
+    HIGH,
+    LOW,
+    RHO_MAX,
+    RHO_MIN,
+    FidelitiesChoice,
+    RungCorrelation,
+)
 from orchestrator.fidelity.judge import SeedValues
 from orchestrator.fidelity.ladder import Rung
 from orchestrator.fidelity.plots import plot_measure_vs_knob, plot_runtime_deviation
 from orchestrator.fidelity.recommend import LadderJudgement, judge_ladder
-from orchestrator.layout import FIDELITY_DIR, FIDELITY_SUMMARY, FIDELITY_TABLE
+from orchestrator.layout import FIDELITY_DIR, FIDELITY_MD, FIDELITY_SUMMARY, FIDELITY_TABLE
 from orchestrator.workflow.configs import FidelityLadderConfig
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.overrides import apply_override, override_item
@@ -44,6 +54,13 @@ class LadderReport:
     runs: dict[str, list[str]] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
     stopped: bool = False
+    #: With ``--sets``: set -> its parameter values; the tables, charts and ``judgement``
+    #: above are the first set's, ``set_judgements`` every set's.
+    sets: dict[str, dict[str, float]] = field(default_factory=dict)
+    set_judgements: dict[str, LadderJudgement] = field(default_factory=dict)
+    #: With the low and high sets: how each rung follows its reference across them.
+    correlations: list[RungCorrelation] = field(default_factory=list)
+    fidelities: FidelitiesChoice | None = None
 
     @property
     def report_dir(self) -> Path:
@@ -77,21 +94,85 @@ class LadderReport:
         return dict(self.judgement.combination.overrides)
 
     def to_json(self) -> dict[str, Any]:
-        return _plain(
-            {
-                "workflow": self.workflow,
-                "experiment": self.experiment,
-                "kind": self.kind,
-                "seeds": self.seeds,
-                "out_dir": str(self.out_dir),
-                "judged": self.judged,
-                "knobs": self.knobs,
-                "combined": self.combined,
-                "runs": self.runs,
-                "stopped": self.stopped,
-                "files": [str(p) for p in self.files],
+        out = {
+            "workflow": self.workflow,
+            "experiment": self.experiment,
+            "kind": self.kind,
+            "seeds": self.seeds,
+            "out_dir": str(self.out_dir),
+            "judged": self.judged,
+            "knobs": self.knobs,
+            "combined": self.combined,
+            "runs": self.runs,
+            "stopped": self.stopped,
+            "files": [str(p) for p in self.files],
+        }
+        if self.sets:
+            out |= {
+                "sets": self.sets,
+                "knobs_by_set": {
+                    s: {knob: k.to_json() for knob, k in j.knobs.items()}
+                    for s, j in self.set_judgements.items()
+                },
+                "correlation": [c.to_json() for c in self.correlations],
+                "fidelities": self.fidelities.to_json() if self.fidelities else None,
             }
-        )
+        return _plain(out)
+
+    def markdown(self) -> str:
+        """fidelity.md: per rung, how its change from the low to the high set follows its
+        knob's most faithful rung on every targeted measure, and the fidelities block."""
+        lines = [
+            f"Fidelity ladder of {self.experiment} ({self.kind}) in {self.workflow}: "
+            f"{self.seeds} seeds per rung and set, sets "
+            + "; ".join(
+                f"{s} ({', '.join(f'{p} {v:g}' for p, v in values.items()) or 'as given'})"
+                for s, values in self.sets.items()
+            ),
+            "",
+            f"Δ = mean({HIGH}) − mean({LOW}) ± its standard error from the seeds; rho = "
+            f"Δ rung / Δ reference. A rung follows when both changes exceed 2 se, have the "
+            f"same sign and rho is within [{RHO_MIN:g}, {RHO_MAX:g}].",
+        ]
+        for c in self.correlations:
+            steps = f"{c.particle_steps:.3g}" if math.isfinite(c.particle_steps) else "-"
+            flags = "" if c.complete else ", not every seed complete"
+            flags += ", overlap too large" if c.overlap_too_large else ""
+            lines += [
+                "",
+                f"### {c.rung} ({c.knob}; reference {c.reference}; {steps} particle-steps{flags})",
+                "",
+                "| measure | Δ rung ± se | Δ reference ± se | rho | follows |",
+                "|---|---|---|---|---|",
+            ]
+            for m, f in c.measures.items():
+                rho = f"{f.rho:.3g}" if math.isfinite(f.rho) else "-"
+                verdict = f.follows if f.status in (FOLLOWS,) else f"{f.follows} ({f.status})"
+                lines.append(
+                    f"| {m} | {f.rung.shown()} | {f.reference.shown()} | {rho} | {verdict} |"
+                )
+        lines += ["", *self._fidelities_lines()]
+        return "\n".join(lines) + "\n"
+
+    def _fidelities_lines(self) -> list[str]:
+        choice = self.fidelities
+        if choice is None:
+            return []
+        if choice.levels is None:
+            lines = [f"No fidelities block: {choice.reason}"]
+        else:
+            cheap, faithful = choice.levels
+            ratio = faithful.particle_steps / cheap.particle_steps
+            source = (
+                "the most faithful rung: the deck as given was rejected"
+                if choice.faithful_is_reference
+                else "the deck as given"
+            )
+            lines = [
+                f"Fidelities for multi-fidelity GSMC: cheap {cheap.name} (rung {cheap.rung}), "
+                f"faithful {faithful.name} ({source}); {ratio:.2g}x fewer particle-steps per run"
+            ]
+        return lines + [f"note: {n}" for n in choice.notes]
 
     def describe(self) -> str:
         """The recommendation in a few lines, for the terminal."""
@@ -132,6 +213,12 @@ class LadderReport:
         if self.combination_run is not None:
             lines.extend(_describe_run(self.combination_run))
         lines.extend(f"  note: {note}" for note in c.notes)
+        if self.sets:
+            first = next(iter(self.sets))
+            lines.append(
+                f"  (the recommendation above is at set {first}; sets: {', '.join(self.sets)})"
+            )
+            lines.extend(f"  {line}" for line in self._fidelities_lines())
         if self.files:
             lines.append(f"  report: {self.report_dir}")
         return "\n".join(lines)
@@ -229,6 +316,9 @@ def write_report(report: LadderReport) -> list[Path]:
                 knob=knob_label(group["overrides"], knob),
             )
         )
+    if report.sets:
+        (directory / FIDELITY_MD).write_text(report.markdown())
+        files.append(directory / FIDELITY_MD)
     report.files = [*files, directory / FIDELITY_SUMMARY]
     (directory / FIDELITY_SUMMARY).write_text(json.dumps(report.to_json(), indent=2))
     return report.files
@@ -267,6 +357,46 @@ def apply_recommendation(
     header = (
         f"# {base.name} with the fidelity demcal fidelity recommends for {report.experiment}\n"
         f"# ({report.seeds} seeds per rung; see {report.report_dir}).\n"
+    )
+    path = Path(path)
+    path.write_text(header + yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def write_fidelities(
+    source, report: LadderReport, path: Path, overrides: list[str] | None = None
+) -> Path:
+    """A copy of the workflow with ``calibration.fidelities`` the ladder's cheap and
+    faithful levels and ``calibration.method: gsmc`` (other calibration fields kept),
+    written to ``path`` once it loads; ConfigError when the ladder found no block."""
+    choice = report.fidelities
+    if choice is None or choice.levels is None:
+        raise ConfigError(
+            f"--fidelities: no block written: {choice.reason if choice else 'no sets run'}",
+            field="--fidelities",
+        )
+    base = load_workflow(source, overrides)
+    data = base.model_dump(mode="json", exclude_unset=True)
+    index = [e.label for e in base.experiments].index(report.experiment)
+    several = len(base.experiments) > 1
+    levels = [
+        {
+            "name": level.name,
+            "overrides": {
+                (override_item(p, v, index).partition("=")[0] if several else p): v
+                for p, v in level.overrides.items()
+            },
+        }
+        for level in choice.levels
+    ]
+    data["calibration"] = {**data.get("calibration", {}), "method": "gsmc", "fidelities": levels}
+    load_workflow(data)
+    cheap, faithful = choice.levels
+    header = (
+        f"# {base.name} with the fidelities demcal fidelity recommends for {report.experiment}:\n"
+        f"# {cheap.name} (cheap) follows its knob's most faithful rung from the {LOW} to the "
+        f"{HIGH} set on every targeted measure; {faithful.name} is the deck the answer is for\n"
+        f"# ({report.seeds} seeds per rung and set; see {report.report_dir}).\n"
     )
     path = Path(path)
     path.write_text(header + yaml.safe_dump(data, sort_keys=False))
