@@ -24,7 +24,7 @@ from orchestrator.calibrate.loop import calibrate as calibrate_once
 from orchestrator.calibrate.objective import compare
 from orchestrator.experiments.describe import ExperimentDescription, describe_experiment
 from orchestrator.fidelity.qualify_run import Qualification, run_qualification
-from orchestrator.fidelity.report import LadderReport, apply_recommendation
+from orchestrator.fidelity.report import LadderReport, apply_recommendation, write_fidelities
 from orchestrator.fidelity.run import run_ladder
 from orchestrator.inputs.paths import inside, output_directory
 from orchestrator.io.dump import read_dump
@@ -227,9 +227,17 @@ def fidelity(
     on_progress: OnProgress | None = None,
     handle_signals: bool = False,
     apply_to: Path | None = None,
+    fidelities_to: Path | None = None,
+    sets: list[str] | None = None,
 ) -> LadderReport:
     """Run the fidelity ladder of one experiment; with ``apply_to``, also write a copy of
-    the workflow with the recommended fidelity there (unless the ladder was stopped)."""
+    the workflow with the recommended fidelity there (unless the ladder was stopped).
+
+    ``sets``: run every rung at each named parameter set (``low``, ``high``: the friction
+    corners of the box; ``given``). ``fidelities_to`` (default sets low, high): also write
+    a copy of the workflow with ``calibration.fidelities`` the cheapest rung that follows
+    its reference across the sets and the faithful deck (``report.fidelities`` says which,
+    or why no block; nothing is written then, nor when the ladder was stopped)."""
     output_folder(source, overrides, out)
     ladder = run_ladder(
         source,
@@ -241,9 +249,14 @@ def fidelity(
         stop=stop,
         on_progress=on_progress,
         handle_signals=handle_signals,
+        sets=sets,
+        fidelities=fidelities_to is not None,
     )
     if apply_to is not None and not ladder.stopped:
         apply_recommendation(source, ladder, apply_to, overrides)
+    found = ladder.fidelities is not None and ladder.fidelities.levels is not None
+    if fidelities_to is not None and not ladder.stopped and found:
+        write_fidelities(source, ladder, fidelities_to, overrides)
     return ladder
 
 

@@ -261,11 +261,14 @@ def report(out: Path) -> int:
     return 0
 
 
-def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt) -> int:
+def fidelity(
+    workflow, overrides, experiment, seeds, workers, out, apply_to, fidelities_to, sets, fmt
+) -> int:
     """Run WORKFLOW's fidelity ladder with several seeds; table, charts, recommendation.
 
-    Writes OUT/fidelity/<experiment>/ (fidelity.csv, fidelity.json, charts); exits 130
-    when stopped (rerun to resume: finished runs are cached in OUT's ledger).
+    Writes OUT/fidelity/<experiment>/ (fidelity.csv, fidelity.json, charts; with --sets
+    fidelity.md); exits 130 when stopped (rerun to resume: finished runs are cached in
+    OUT's ledger), 1 when --fidelities found no rung that is cheaper and follows.
     """
     from orchestrator import api
 
@@ -281,11 +284,20 @@ def fidelity(workflow, overrides, experiment, seeds, workers, out, apply_to, fmt
             on_progress=update,
             handle_signals=True,
             apply_to=apply_to,
+            fidelities_to=fidelities_to,
+            sets=_listed(sets) if sets is not None else None,
         )
     if apply_to is not None and not ladder.stopped:
         _err(formatting.wrote(apply_to))
     _out(formatting.ladder(ladder, fmt))
-    return STOPPED if ladder.stopped else 0
+    if ladder.stopped:
+        return STOPPED
+    if fidelities_to is not None:
+        if ladder.fidelities.levels is None:
+            _err(f"error: {fidelities_to} not written: {ladder.fidelities.reason}\n")
+            return 1
+        _err(formatting.wrote(fidelities_to))
+    return 0
 
 
 def new(material: str, tests: str, radius: float, grade: str, output, force: bool) -> int:

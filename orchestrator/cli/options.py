@@ -131,6 +131,20 @@ FIDELITY = [
         type=_file,
         help="Write a copy of WORKFLOW with the recommended fidelity here.",
     ),
+    click.option(
+        "--fidelities",
+        "fidelities_to",
+        type=_file,
+        help="Write a copy of WORKFLOW with calibration.fidelities (multi-fidelity GSMC): "
+        "the cheapest rung that follows the most faithful one across --sets, and the "
+        "faithful deck.",
+    ),
+    click.option(
+        "--sets",
+        default=None,
+        help="Run every rung at these parameter sets: low, high (friction corners of the "
+        "box) and/or given (default with --fidelities: low,high).",
+    ),
     FORMAT,
 ]
 NEW = [
