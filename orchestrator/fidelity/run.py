@@ -72,9 +72,9 @@ def run_ladder(
     base = load_workflow(source, overrides)
     label = choose_experiment(base, experiment)
     if fidelities:
-        sets = list(sets or (LOW, HIGH))
+        sets = list(sets) if sets is not None else [LOW, HIGH]
         check_fidelities_request(base, label, sets)
-    if sets:
+    if sets is not None:
         return _run_sets(
             base,
             label,

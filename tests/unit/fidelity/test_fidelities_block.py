@@ -180,3 +180,37 @@ def test_sets_and_targets_a_block_needs_are_refused_before_anything_runs(monkeyp
     with pytest.raises(ConfigError, match="--sets: middle is not a set"):
         run_ladder(data(**RUNGS), out=tmp_path, sets=["low", "middle"])
     assert task.calls == []
+
+
+def test_with_several_experiments_the_block_changes_only_the_laddered_one(monkeypatch, tmp_path):
+    monkeypatch.setattr(sweep_module, "run_task", FrictionTask())
+    wf = data(**RUNGS)
+    wf["experiments"].insert(0, {"kind": "bulk_density", "name": "density"})
+    wf["fidelity_ladder"]["experiment"] = "lifting_cylinder"
+    source = tmp_path / "wf.yaml"
+    source.write_text(yaml.safe_dump(wf))
+    from orchestrator import api
+
+    api.fidelity(
+        source,
+        "lifting_cylinder",
+        seeds=3,
+        out=tmp_path / "out",
+        fidelities_to=tmp_path / "mf.yaml",
+    )
+    levels = load_workflow(tmp_path / "mf.yaml").calibration.fidelities
+    assert [f.overrides for f in levels] == [
+        {"experiments.1.fidelity.timestep_fraction": 0.3},
+        {"experiments.1.fidelity.timestep_fraction": 0.2},
+    ]
+
+
+def test_an_empty_sets_option_is_refused_not_taken_for_one_set(monkeypatch, tmp_path):
+    task = FrictionTask()
+    monkeypatch.setattr(sweep_module, "run_task", task)
+    source = tmp_path / "wf.yaml"
+    source.write_text(yaml.safe_dump(data(**RUNGS)))
+    code, _, err = fidelity_command(source, "--out", tmp_path / "out", "--sets", "")
+    assert code == 2
+    assert "error: --sets: (none) is not a set; allowed: low, high, given" in err
+    assert task.calls == []
