@@ -340,6 +340,11 @@ def choose_fidelities(
     cheap = Level(level_name(best.rung), best.overrides, best.rung, best.particle_steps)
     if cheap.name == faithful.name:
         cheap = Level(f"{cheap.name}_cheap", cheap.overrides, cheap.rung, cheap.particle_steps)
+    if faithful.rung is None:
+        notes.append(
+            f"{best.knob}: no rung is the deck as given, so the ladder did not judge it and "
+            "its cost is taken as the most faithful rung's"
+        )
     return FidelitiesChoice(
         cheap, faithful, notes=notes, faithful_is_reference=best.knob in rejected
     )

@@ -176,3 +176,11 @@ def test_the_as_given_rung_is_rejected_when_it_is_out_of_tolerance_at_any_set():
 def test_a_rung_name_becomes_a_level_token():
     assert level_name("youngs_modulus=1e+08") == "youngs_modulus_1e_08"
     assert level_name("lift=0.0125") == "lift_0.0125"
+
+
+def test_a_deck_as_given_that_is_no_rung_is_the_faithful_level_with_no_overrides_and_a_note():
+    choice = choose_fidelities(correlations(), as_given={}, rejected={})
+    cheap, faithful = choice.levels
+    assert cheap.rung == "p200"
+    assert (faithful.name, faithful.overrides, faithful.rung) == ("as_given", {}, None)
+    assert "no rung is the deck as given" in choice.notes[0]
