@@ -36,7 +36,7 @@ experiments:
 calibration:
   method: gsmc
   batch: 2
-  budget_cost: 6              # in runs of the 500-sphere deck
+  budget_cost: 9              # in runs of the 500-sphere deck (the start costs ~7)
   fidelities:
     - {name: particles_300, overrides: {experiment.geometry.particles: 300}}
     - {name: particles_500, overrides: {experiment.geometry.particles: 500}}

@@ -168,7 +168,8 @@ class CalibrationConfig(Strict):
     ``factorial``: every combination of ``levels`` per free parameter (chapter §1.7.2).
     ``gsmc``: a Gaussian-process loop (chapter §1.9) with a Sobol start of ``initial``
     points (default: the power of two at or above 2 (d + 1)), ``batch`` proposals per
-    round (default: the executor's workers), at most ``budget`` parameter sets. Both:
+    round (default: the executor's workers), at most ``budget`` runs (a set run at
+    ``repeats`` seeds is that many runs). Both:
     ``repeats`` engine seeds per parameter set, band widening by ``widen`` times the
     repeat spread, ``weights`` of the cumulative error, and ``unique_extent``, the
     largest share of a parameter's range the feasible region may span to be "unique".
