@@ -36,7 +36,8 @@ experiments:
 calibration:
   method: gsmc
   batch: 2
-  budget_cost: 9              # in runs of the 500-sphere deck (the start costs ~7)
+  initial: 4                  # the 300-sphere start; 2 of its sets also run at 500
+  budget_cost: 6              # in runs of the 500-sphere deck (the start costs ~4.4)
   fidelities:
     - {name: particles_300, overrides: {experiment.geometry.particles: 300}}
     - {name: particles_500, overrides: {experiment.geometry.particles: 500}}

@@ -82,7 +82,7 @@ stages:
      assign: {wall_sliding_friction: wall_friction_coefficient}}
   - {name: bulk_friction, method: gsmc, experiments: [draw_down, lifting_cylinder],
      parameters: [sliding_friction, rolling_friction],
-     calibration: {budget: 16, batch: 2, repeats: 2}}
+     calibration: {budget: 64, batch: 2, repeats: 2}}
   - {name: validation, method: validate, experiments: [funnel]}
 executor: {kind: local, workers: 2}
 output: runs/staged-gravel

@@ -162,6 +162,7 @@ def make_calibrator(workflow: Workflow, workers: int = 1) -> Calibrator:
             levels=[f.name for f in cfg.fidelities],
             costs=[1.0 if c is None else c for c in given] if None in given else given,
             budget_cost=cfg.budget_cost or cfg.budget,
+            cheap_initial=cfg.initial,
             **options,
         )
     return GSMC(space, targets, budget=cfg.budget, initial=cfg.initial, **options)

@@ -180,8 +180,9 @@ class CalibrationConfig(Strict):
     stopped moving (or on budget).
 
     ``fidelities`` (gsmc only): rungs cheapest first, the last the one the answer is for;
-    many cheap runs steer a few faithful ones (multi-fidelity GSMC), and ``budget_cost``
-    (default: ``budget``) counts cost in runs of the last rung.
+    many cheap runs steer a few faithful ones (multi-fidelity GSMC), ``budget_cost``
+    (default: ``budget``) counts cost in runs of the last rung, and ``initial`` is the
+    size of the cheapest rung's Sobol start.
     """
 
     method: Literal["factorial", "gsmc"]

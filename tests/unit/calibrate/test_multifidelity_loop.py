@@ -85,3 +85,16 @@ def test_a_calibration_lists_the_warnings_its_runs_raised_counted(tmp_path):
     runs = calibration.result.runs
     assert warned["particles_across"]["runs"] == runs > 0
     assert f"warning: particles_across in {runs} of {runs} runs" in shown(calibration, "text")
+
+
+def test_calibration_initial_sizes_the_cheapest_rungs_start(tmp_path):
+    from orchestrator.calibrate.loop import make_calibrator
+
+    data = workflow_data(
+        calibration={"method": "gsmc", "initial": 4, "fidelities": RUNGS}, design=None
+    )
+    data["experiments"][0]["targets"] = {"aor_deg": {"value": 30.0, "error": 1.0}}
+    data["parameters"] = {"rolling_friction": {"low": 0.1, "high": 0.4}}
+    calibrator = make_calibrator(load_workflow(data))
+    assert calibrator.initial_sizes[0] == 4
+    assert len(calibrator.ask()) == 4 + calibrator.initial_sizes[1]
