@@ -5,10 +5,10 @@ meets and its verdict (OUT/grades.{md,json,png}).
 Each experiment qualifies in its own folder, so a rerun runs only what is missing
 (`--only` runs some; `--report-only` tables what the ledgers hold). The tests the gravel
 workflow (workflows/staged_gravel.yaml) uses and the direct shear run at its box's low and
-high friction corners; the others, and the direct measurements (whose measure is the
-parameter), at their workflow's values. The lifting cylinder and the draw-down were
-qualified by the commands in bench/README.md ("Qualification"); their rows are read from
-``--prior`` folders when given.
+high friction corners; the direct measurements at the ends of their own parameter's
+range (the measure is the parameter); the others at their workflow's values. The lifting
+cylinder and the draw-down were qualified by the commands in bench/README.md
+("Qualification"); their rows are read from ``--prior`` qualify.json files when given.
 
     .venv/bin/python bench/qualify_all.py [--only drop_test inclined_wall] [--seeds 5]
 """
@@ -29,12 +29,13 @@ from orchestrator.api import qualify
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "bench" / "out" / "qualify_all"
 #: The gravel workflow's friction box, for the smoke workflows whose own box differs.
-GRAVEL_BOX = [
+GRAVEL_BOX = (
     "parameters.sliding_friction.low=0.2",
     "parameters.sliding_friction.high=0.9",
     "parameters.rolling_friction.low=0.05",
     "parameters.rolling_friction.high=0.5",
-]
+)
+LOW_HIGH = ("low", "high")
 
 
 @dataclass(frozen=True)
@@ -44,29 +45,40 @@ class Grade:
     kind: str
     workflow: str
     sets: tuple[str, ...] = ("given",)
-    box: bool = False
+    #: ``--set`` overrides, e.g. the gravel box for a smoke workflow whose own differs
+    overrides: tuple[str, ...] = ()
+    #: the experiment's label, for a workflow with several
+    experiment: str | None = None
+
+    @property
+    def name(self) -> str:
+        return self.experiment or self.kind
 
     @property
     def path(self) -> Path:
         return REPO / "workflows" / self.workflow
 
-    def overrides(self) -> list[str]:
-        return list(GRAVEL_BOX) if self.box else []
-
 
 #: Cheapest first, so that a run cut short has the most rows.
 GRADES = (
-    Grade("drop_test", "drop_test_smoke.yaml"),
-    Grade("inclined_wall", "inclined_wall_smoke.yaml"),
-    Grade("bulk_density", "bulk_density_smoke.yaml", ("low", "high"), box=True),
+    Grade("drop_test", "drop_test_smoke.yaml", LOW_HIGH, experiment="particle_wall"),
+    Grade(
+        "drop_test",
+        "drop_test_smoke.yaml",
+        LOW_HIGH,
+        ("parameters.restitution.low=0.1", "parameters.restitution.high=0.95"),
+        experiment="particle_particle",
+    ),
+    Grade("inclined_wall", "inclined_wall_smoke.yaml", LOW_HIGH),
+    Grade("bulk_density", "bulk_density_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
     Grade("confined_compression", "confined_compression_smoke.yaml"),
     Grade("discharge", "discharge_smoke.yaml"),
     Grade("rotating_drum", "rotating_drum_smoke.yaml"),
     Grade("penetration", "penetration_smoke.yaml"),
     Grade("cone", "cone_smoke.yaml"),
     Grade("shear_box", "shear_box_smoke.yaml"),
-    Grade("funnel", "funnel_smoke.yaml", ("low", "high"), box=True),
-    Grade("direct_shear", "direct_shear_smoke.yaml", ("low", "high"), box=True),
+    Grade("funnel", "funnel_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
+    Grade("direct_shear", "direct_shear_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
 )
 
 
@@ -226,18 +238,19 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     rows: list[dict] = []
     for grade in GRADES:
-        folder = args.out / grade.kind
-        report = folder / "qualify" / grade.kind / "qualify.json"
-        selected = args.only is None or grade.kind in args.only
+        folder = args.out / grade.name
+        report = folder / "qualify" / grade.name / "qualify.json"
+        selected = args.only is None or grade.kind in args.only or grade.name in args.only
         if selected and not args.report_only:
             qualify(
                 grade.path,
-                overrides=grade.overrides(),
+                grade.experiment,
+                overrides=list(grade.overrides),
                 seeds=args.seeds,
                 sets=list(grade.sets),
                 out=folder,
                 workers=args.workers,
-                command=f"bench/qualify_all.py --only {grade.kind}",
+                command=f"bench/qualify_all.py --only {grade.name}",
             )
         if report.exists():
             rows += rows_of(json.loads(report.read_text()), grade.workflow)
