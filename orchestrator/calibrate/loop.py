@@ -15,6 +15,7 @@ import json
 import logging
 import threading
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -281,32 +282,42 @@ def drive(
 ) -> bool:
     """Ask, evaluate, tell until the calibrator is done; False when evaluation stopped.
     A multi-fidelity calibrator's sets run each under its rung's workflow
-    (``level_workflows``), rung by rung, cheapest first."""
+    (``level_workflows``), rung by rung, cheapest first. A set asked again (GSMC
+    replicates promising sets) runs on engine seeds it has not run on (``fresh_seeds``):
+    its cached runs told twice would read as independent draws and shrink the noise the
+    surfaces see. Asks replay in the same order on a resume, so the seeds do too."""
     rungs = level_workflows(workflow)
+    asked: Counter = Counter()
     while not calibrator.done:
         if stop is not None and stop.is_set():
             return False
         points = calibrator.ask()
         if not points:
             return True
+        levels = list(calibrator.asked_levels) if rungs else [None] * len(points)
+        groups: dict[tuple[str | None, int], list[dict[str, float]]] = {}
+        for point, level in zip(points, levels, strict=True):
+            key = (level, *sorted(point.items()))
+            groups.setdefault((level, asked[key]), []).append(point)
+            asked[key] += 1
+        order = [*rungs] if rungs else [None]
         told = 0
-        if rungs:
-            levels = list(calibrator.asked_levels)
-            for name, rung in rungs.items():
-                mine = [p for p, lv in zip(points, levels, strict=True) if lv == name]
-                if not mine:
-                    continue
-                rows = evaluate(mine, rung)
-                if rows is None:
-                    return False
-                told += tell_rows(
-                    calibrator, rung, mine, rows, repeats, level=name, out_dir=cost_dir
-                )
-        else:
-            rows = evaluate(points, workflow)
+        for (level, earlier), mine in sorted(
+            groups.items(), key=lambda item: (order.index(item[0][0]), item[0][1])
+        ):
+            rung = fresh_seeds(rungs[level] if level else workflow, earlier, repeats)
+            rows = evaluate(mine, rung)
             if rows is None:
                 return False
-            told = tell_rows(calibrator, workflow, points, rows, repeats)
+            told += tell_rows(
+                calibrator,
+                rung,
+                mine,
+                rows,
+                repeats,
+                level=level,
+                out_dir=cost_dir if level else None,
+            )
         if told == 0:
             log.warning("no run of this round finished; stopping the calibration")
             if not calibrator.observations:
@@ -316,6 +327,17 @@ def drive(
                 )
             return False
     return True
+
+
+def fresh_seeds(workflow: Workflow, earlier: int, repeats: int) -> Workflow:
+    """The workflow whose experiments start ``earlier * repeats`` seeds later: the runs
+    of a set asked for the ``earlier + 1``-th time, on seeds none of its runs used."""
+    if earlier == 0:
+        return workflow
+    experiments = [
+        e.model_copy(update={"seed": e.seed + earlier * repeats}) for e in workflow.experiments
+    ]
+    return workflow.model_copy(update={"experiments": experiments})
 
 
 def calibrate(
