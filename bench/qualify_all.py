@@ -71,7 +71,7 @@ GRADES = (
     ),
     Grade("inclined_wall", "inclined_wall_smoke.yaml", LOW_HIGH),
     Grade("bulk_density", "bulk_density_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
-    Grade("confined_compression", "confined_compression_smoke.yaml"),
+    Grade("confined_compression", "confined_compression_smoke.yaml", LOW_HIGH),
     Grade("discharge", "discharge_smoke.yaml"),
     Grade("rotating_drum", "rotating_drum_smoke.yaml"),
     Grade("penetration", "penetration_smoke.yaml"),

@@ -51,7 +51,11 @@ class Band:
 #: Where the bands come from: the tracker's issue 18 ("typical lab band"), which takes
 #: them from the repeatability of the chapter's Table 1.2 bench tests (a heap angle read
 #: to about a degree, a yield locus to 1-2 degrees, a weighed flow to a few percent).
-BAND_SOURCE = "issue 18, 'What to build' 1: typical lab bands of the Table 1.2 tests"
+BAND_SOURCE = (
+    "issue 18, 'What to build' 1: typical lab bands of the Table 1.2 tests; compression "
+    "stiffness and penetration force +-5 % (demcal's choice: the issue names none; a "
+    "repeated oedometer or penetrometer test reads to a few per cent)"
+)
 
 #: Typical lab bands by measure (angles in degrees, as the measures report them).
 LAB_BANDS: dict[str, Band] = {
@@ -67,6 +71,10 @@ LAB_BANDS: dict[str, Band] = {
     "mass_flow_rate_kg_s": Band(0.03, relative=True),
     "bulk_density_kg_m3": Band(0.01, relative=True),
     "restitution": Band(0.02),
+    "bulk_stiffness_loading_pa": Band(0.05, relative=True),
+    "bulk_stiffness_unloading_pa": Band(0.05, relative=True),
+    "penetration_force_n": Band(0.05, relative=True),
+    "force_gradient_n_m": Band(0.05, relative=True),
 }
 
 #: Scatter and deviation may each be at most this fraction of the band.
@@ -114,7 +122,8 @@ def choose_knobs(text: Sequence[str] | None) -> list[str]:
 def next_rungs(workflow: Workflow, label: str, knobs: Sequence[str]) -> list[Rung]:
     """One rung per knob, one step more faithful than ``label`` as the workflow gives it;
     a knob the experiment has nothing for (no ``particles`` field, not a plane test, no
-    rig speed) is left out."""
+    rig speed) is left out, and so is Young's modulus when the workflow calibrates it (a
+    confined compression's stiffness answers to it: the response, not an error)."""
     config = workflow.experiment(label)
     experiment = get_experiment(config.kind)
     geometry = experiment.Geometry.model_validate(config.geometry)
@@ -130,6 +139,8 @@ def next_rungs(workflow: Workflow, label: str, knobs: Sequence[str]) -> list[Run
             value = max(1, round(step * geometry.particles))
             overrides = {"experiment.geometry.particles": value}
         elif knob == "youngs_modulus":
+            if "youngs_modulus" in workflow.parameters:
+                continue
             value = step * workflow.material.youngs_modulus
             overrides = {"material.youngs_modulus": value}
         elif knob in ("timestep_fraction", "settle_velocity"):

@@ -164,6 +164,15 @@ def test_one_rung_per_knob_one_step_more_faithful():
     assert speed[0].overrides == {"experiment.geometry.lift_speed": pytest.approx(0.0125)}
 
 
+def test_youngs_modulus_is_no_knob_when_the_workflow_calibrates_it():
+    """A confined compression's stiffness answers to E: a stiffer rung is its response."""
+    calibrated = data()
+    calibrated["parameters"] = {"youngs_modulus": {"low": 5.0e6, "high": 5.0e7}}
+    rungs = next_rungs(load_workflow(calibrated), "lifting_cylinder", choose_knobs(None))
+    knobs = {r.knob for r in rungs}
+    assert knobs == {"particles", "timestep_fraction"}
+
+
 def test_a_plane_test_gets_a_periodic_rung_and_a_periodic_one_a_deeper_one():
     walled = data(experiment={"kind": "draw_down", "geometry": {"depth": 0.04}})
     rungs = next_rungs(load_workflow(walled), "draw_down", ["particles", "depth"])
