@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from orchestrator.fidelity.judge import SeedValues, Spread
+from orchestrator.fidelity.judge import Difference, SeedValues, Spread
 from orchestrator.fidelity.ladder import Rung
 from orchestrator.fidelity.qualify import numbers
 from orchestrator.fidelity.recommend import LadderJudgement
@@ -61,9 +61,8 @@ class Change:
         """From the seeds' values at each set; se is NaN with fewer than two seeds at a set."""
         if not low or not high:
             return cls(math.nan, math.nan)
-        lo, hi = Spread.of(low), Spread.of(high)
-        se = math.sqrt(lo.std**2 / len(low) + hi.std**2 / len(high))
-        return cls(hi.mean - lo.mean, se)
+        difference = Difference.of(high, low)
+        return cls(difference.deviation, difference.se)
 
     @property
     def resolved(self) -> bool:
