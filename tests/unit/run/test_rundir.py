@@ -102,16 +102,25 @@ def test_only_the_final_frame_is_kept_unless_all_are_asked_for(tmp_path, spec, k
 
 def test_an_engine_left_running_in_the_directory_is_found_and_stopped(tmp_path, spec):
     run = RunDir.create(tmp_path, spec)
-    # a stand-in engine: blocks on stdin with "-in deck.in" on its command line
+    # a stand-in engine: blocks on stdin with "-in deck.in" on its command line, and says
+    # when it runs (on a loaded machine /proc may not show it the moment Popen returns)
+    started = "import sys; print('ready', flush=True); sys.stdin.read()"
     engine = subprocess.Popen(
-        [sys.executable, "-c", "import sys; sys.stdin.read()", "-in", DECK_NAME],
+        [sys.executable, "-c", started, "-in", DECK_NAME],
         cwd=run.path,
         stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
     )
     bystander = subprocess.Popen(
-        [sys.executable, "-c", "import sys; sys.stdin.read()"], cwd=run.path, stdin=subprocess.PIPE
+        [sys.executable, "-c", started],
+        cwd=run.path,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
     )
     try:
+        assert engine.stdout.readline() == "ready\n" and bystander.stdout.readline() == "ready\n"
         assert run.engine_processes() == [engine.pid]
         assert run.stop_engines(grace_s=10) == [engine.pid]
         assert engine.wait(timeout=10) != 0
