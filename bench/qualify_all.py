@@ -182,7 +182,7 @@ def markdown(rows: list[dict]) -> str:
                 f"{r['particle_steps']:.2g} p-steps, {r['wall_s']:.0f} s",
                 r["measure"],
                 r["band"],
-                " / ".join(f"{s:.3g}" for s in r["seed_std"].values()),
+                " / ".join(f"{s:.3g}" if finite(s) else "-" for s in r["seed_std"].values()),
                 "-"
                 if d is None
                 else f"{d['rung']} ({d['set']}): {d['deviation']:+.3g} +- {d['se']:.2g}"

@@ -5,7 +5,7 @@
 #      inclined wall (direct measurements: the lab value is the parameter),
 #   4. sliding and rolling friction by GSMC against a periodic draw-down slab (lower
 #      heap angle, upper shear angle) and a 1000-sphere lifting cylinder (angle of
-#      repose), 2 engine seeds per set,
+#      repose), 2 engine seeds per set, at most 64 runs (~50 min on 2 cores),
 #   5. validation on a funnel test that no stage used.
 # The targets are made by these decks at a documented truth, with engine seeds 101-105
 # that no calibration run uses (bench/staged_gravel.py targets): each is given as its 5
