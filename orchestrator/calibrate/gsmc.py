@@ -145,7 +145,16 @@ class GSMC(Calibrator):
             )
             self.history.append(row)
             return []
-        surfaces = self.surfaces()
+        proposal = self._propose(self.surfaces(), self.space.to_unit([analysis.best])[0], q, row)
+        self.history.append(row)
+        if not len(proposal.points):
+            self._stop_reason = "no new point left to propose"
+            return []
+        return self._hold(self.space.from_unit(proposal.points))
+
+    def _propose(self, surfaces, centre: np.ndarray, q: int, row: dict) -> acquire.Proposal:
+        """The acquisition's ``q`` points around ``centre`` given every run so far; what it
+        chose and why goes into the round's history ``row``."""
         observed = self.space.to_unit([o.params for o in self.observations])
         ok = np.array([o.ok for o in self.observations])
         proposal = acquire.propose(
@@ -155,7 +164,7 @@ class GSMC(Calibrator):
             observed=observed,
             ok=ok,
             complete=observed[ok],
-            centre=self.space.to_unit([analysis.best])[0],
+            centre=centre,
             q=q,
             rng=np.random.default_rng([self.seed, self.runs]),
             acquisition=self.acquisition,
@@ -166,11 +175,7 @@ class GSMC(Calibrator):
             mode=proposal.mode,
             repeats_proposed=proposal.repeats,
         )
-        self.history.append(row)
-        if not len(proposal.points):
-            self._stop_reason = "no new point left to propose"
-            return []
-        return self._hold(self.space.from_unit(proposal.points))
+        return proposal
 
     def _hold(self, points: list[dict[str, float]]) -> list[dict[str, float]]:
         units = self.space.to_unit(points) if points else []

@@ -38,7 +38,6 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from scipy.stats import qmc
 
-from orchestrator.calibrate import acquire
 from orchestrator.calibrate.base import MIN_RUNS, Calibrator
 from orchestrator.calibrate.gsmc import GSMC, initial_size
 from orchestrator.calibrate.multifidelity import MultiFidelitySurface
@@ -206,28 +205,8 @@ class MultiFidelityGSMC(GSMC):
             points, levels = answer[None], [top]
             row.update(mode="confirm", expected_improvement=0.0, repeats_proposed=0)
         else:
-            observed = self.space.to_unit([o.params for o in self.observations])
-            ok = np.array([o.ok for o in self.observations])
-            proposal = acquire.propose(
-                surfaces,
-                self.targets,
-                self.weights,
-                observed=observed,
-                ok=ok,
-                complete=observed[ok],
-                centre=answer,
-                q=n or self.batch,
-                rng=np.random.default_rng([self.seed, self.runs]),
-                acquisition=self.acquisition,
-                kappa=self.kappa,
-            )
-            points = proposal.points
+            points = self._propose(surfaces, answer, n or self.batch, row).points
             levels = [self.choose_level(x, surfaces) for x in points]
-            row.update(
-                expected_improvement=proposal.improvement,
-                mode=proposal.mode,
-                repeats_proposed=proposal.repeats,
-            )
         row["levels_proposed"] = [self.levels[k] for k in levels]
         self.history.append(row)
         if not len(points):
