@@ -18,7 +18,7 @@ from orchestrator.errors import ConfigError
 from orchestrator.layout import LOG_NAME
 from orchestrator.sweep import launcher as sweep_module
 from orchestrator.workflow.load import load_workflow
-from tests.unit.fidelity.test_fidelity import CostTask, data
+from tests.unit.fidelity.test_fidelity import PARTICLE_AND_TIMESTEP_RUNGS, CostTask, data
 
 #: Friction sum sliding + rolling at the corners of the test workflow's box
 #: (sliding 0.3-0.6, rolling 0.1-0.4).
@@ -49,26 +49,7 @@ class FrictionTask(CostTask):
         return outcome
 
 
-RUNGS = {
-    "rungs": [
-        *(
-            {
-                "name": f"p{n}",
-                "knob": "particles",
-                "overrides": {"experiment.geometry.particles": n},
-            }
-            for n in (200, 400, 800)
-        ),
-        *(
-            {
-                "name": f"dt{f}",
-                "knob": "timestep",
-                "overrides": {"experiment.fidelity.timestep_fraction": f},
-            }
-            for f in (0.1, 0.2, 0.3)
-        ),
-    ]
-}
+RUNGS = PARTICLE_AND_TIMESTEP_RUNGS
 
 
 def fidelity_command(*args) -> tuple[int, str, str]:

@@ -455,7 +455,7 @@ class InteractingTask(CostTask):
         return outcome
 
 
-INTERACTING_RUNGS = {
+PARTICLE_AND_TIMESTEP_RUNGS = {
     "rungs": [
         *(
             {
@@ -482,7 +482,9 @@ def test_the_combined_recommendation_is_run_and_judged_so_an_interaction_shows(
 ):
     fake = InteractingTask()
     monkeypatch.setattr(sweep_module, "run_task", fake)
-    report = run_ladder(data(**INTERACTING_RUNGS), out=tmp_path / "out", seeds=3, write=False)
+    report = run_ladder(
+        data(**PARTICLE_AND_TIMESTEP_RUNGS), out=tmp_path / "out", seeds=3, write=False
+    )
     assert report.knobs["particles"]["recommended"] == "p200"
     assert report.knobs["timestep"]["recommended"] == "dt0.3"
     assert report.combined["estimated_deviation"]["aor_deg"] == pytest.approx(-0.85)
@@ -505,7 +507,9 @@ def test_when_no_knob_can_be_reduced_the_combination_is_the_most_faithful_scene(
     monkeypatch, tmp_path
 ):
     monkeypatch.setattr(sweep_module, "run_task", InteractingTask(noise=2.0))
-    report = run_ladder(data(**INTERACTING_RUNGS), out=tmp_path / "out", seeds=3, write=False)
+    report = run_ladder(
+        data(**PARTICLE_AND_TIMESTEP_RUNGS), out=tmp_path / "out", seeds=3, write=False
+    )
     assert report.knobs["particles"]["recommended"] == "p800"
     assert report.knobs["timestep"]["recommended"] == "dt0.1"
     # 800 particles at 0.1 (31.75) against the workflow as given, 400 at 0.2 (31.5)
