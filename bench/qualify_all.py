@@ -25,6 +25,7 @@ from pathlib import Path
 from tables import markdown as markdown_table
 
 from orchestrator.api import qualify
+from orchestrator.fidelity.qualify import LAB_BANDS
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "bench" / "out" / "qualify_all"
@@ -101,15 +102,16 @@ def band_met(verdict: dict, mean: float, relative: bool) -> float:
     return met / abs(mean) if relative and mean else met
 
 
-def repeats_needed(verdict: dict, mean: float, relative: bool) -> float:
+def repeats_needed(verdict: dict) -> float:
     """Seeds a calibration must average per set for the mean's scatter to be half the lab
-    band: (seed std / half band)^2, rounded up (the deviation is not averaged away)."""
-    stds = [s for s in verdict["seed_std"].values() if finite(s)]
-    lab = float(verdict["band"].strip("+-% "))
-    half = 0.5 * (lab / 100 * abs(mean) if relative else lab)
-    if not stds or not half:
-        return math.nan
-    return float(max(1, math.ceil((max(stds) / half) ** 2)))
+    band at that set: (seed std / half band)^2, rounded up, the worst set (the deviation
+    is not averaged away)."""
+    needed = [
+        (std / (0.5 * verdict["band_at"][s])) ** 2
+        for s, std in verdict["seed_std"].items()
+        if finite(std) and finite(verdict["band_at"].get(s)) and verdict["band_at"][s] > 0
+    ]
+    return float(max(1, math.ceil(max(needed)))) if needed else math.nan
 
 
 def rows_of(data: dict, workflow: str) -> list[dict]:
@@ -119,7 +121,7 @@ def rows_of(data: dict, workflow: str) -> list[dict]:
     walls = [c["wall_time_s"] for c in costs if finite(c["wall_time_s"])]
     rows = []
     for measure, v in data["verdicts"].items():
-        relative = v["band"].endswith("%")
+        relative = LAB_BANDS[measure].relative
         means = [m for m in v["mean"].values() if finite(m)]
         mean = sum(means) / len(means) if means else math.nan
         worst_rung = max(
@@ -141,7 +143,8 @@ def rows_of(data: dict, workflow: str) -> list[dict]:
                 else {k: worst_rung[k] for k in ("rung", "set", "deviation", "se", "status")},
                 "change_bands": v["change_bands"],
                 "band_met": band_met(v, mean, relative),
-                "repeats_needed": repeats_needed(v, mean, relative),
+                "repeats_needed": repeats_needed(v),
+                "lab_band": LAB_BANDS[measure].value,
                 "relative": relative,
                 "particle_steps": sum(steps) / len(steps) if steps else math.nan,
                 "wall_s": sum(walls) / len(walls) if walls else math.nan,
@@ -203,13 +206,9 @@ def plot(rows: list[dict], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    def lab(r: dict) -> float:
-        value = float(r["band"].strip("+-% "))
-        return value / 100 if r["relative"] else value
-
     usable = [r for r in rows if finite(r["band_met"])]
     labels = [f"{r['measure']}\n{Path(r['workflow']).stem}" for r in usable]
-    ratios = [r["band_met"] / lab(r) for r in usable]
+    ratios = [r["band_met"] / r["lab_band"] for r in usable]
     fig, ax = plt.subplots(figsize=(max(6, 0.55 * len(usable) + 2), 4.5))
     colours = ["tab:green" if r["verdict"] == "qualifies" else "tab:red" for r in usable]
     ax.bar(range(len(usable)), ratios, color=colours)

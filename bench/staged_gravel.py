@@ -66,45 +66,39 @@ def targets(seeds: int, out: Path, workers: int) -> dict:
     return data
 
 
-def _interval(stage: dict) -> dict[str, tuple[float, float]]:
-    """A stage's region per parameter: GSMC's region extents; for a density or direct
-    stage, the values the target's band allows (bulk density is proportional to particle
-    density at a fixed packing; a direct measurement is the parameter)."""
+def _region(stage: dict, assign: dict[str, str]) -> tuple[dict, bool | None]:
+    """A stage's region per parameter and whether TRUTH is inside it (None: nothing was
+    calibrated). GSMC's region: its extents, and its own in-band test at the truth (the
+    region is no box). A density or direct stage: the values its target's band allows
+    (bulk density is proportional to particle density at a fixed packing; a direct
+    measurement is the parameter). ``assign``: the stage's parameter -> measure."""
     details = stage["details"]
+    truth = {p: TRUTH[p] for p in stage["values"]}
+    if stage["method"] in ("gsmc", "factorial"):
+        region = analyse(Path(stage["out_dir"])).result.region
+        return dict(region.extents), region.contains(truth)
     if stage["method"] == "density":
         solution = details["solution"]
         share = solution["error"] / solution["target"]
         rho = solution["density"]
-        return {"density": (rho * (1 - share), rho * (1 + share))}
-    if stage["method"] == "direct":
+        bounds = {"density": (rho * (1 - share), rho * (1 + share))}
+    elif stage["method"] == "direct":
         bands = {}
         for check in details["checks"].values():
             bands.update(check.get("targets", {}))
-        return {
-            parameter: (value - bands[measure]["error"], value + bands[measure]["error"])
-            for parameter, value in stage["values"].items()
-            for measure in [_assigned_measure(stage, parameter)]
-        }
-    return {}
-
-
-def _assigned_measure(stage: dict, parameter: str) -> str:
-    workflow = load_workflow(WORKFLOW)
-    (config,) = [s for s in workflow.stages if s.name == stage["name"]]
-    return config.assign[parameter]
+        errors = {p: bands[measure]["error"] for p, measure in assign.items()}
+        bounds = {p: (v - errors[p], v + errors[p]) for p, v in stage["values"].items()}
+    else:
+        return {}, None
+    return bounds, all(lo <= truth[p] <= hi for p, (lo, hi) in bounds.items())
 
 
 def check(out_dir: Path) -> dict:
     summary = json.loads((out_dir / "stages.json").read_text())
+    assigns = {s.name: s.assign for s in load_workflow(WORKFLOW).stages}
     rows = []
     for stage in summary["stages"]:
-        region = _interval(stage)
-        inside = {p: lo <= TRUTH[p] <= hi for p, (lo, hi) in region.items()}
-        if stage["method"] in ("gsmc", "factorial"):
-            calibration = analyse(Path(stage["out_dir"]))
-            truth = {p: TRUTH[p] for p in stage["values"]}
-            region = calibration.result.region.extents
-            inside = {"all": calibration.result.region.contains(truth)}
+        region, inside = _region(stage, assigns[stage["name"]])
         rows.append(
             {
                 "stage": stage["name"],
@@ -113,7 +107,7 @@ def check(out_dir: Path) -> dict:
                 "answer": stage["values"],
                 "truth": {p: TRUTH[p] for p in stage["values"]},
                 "region": region,
-                "truth_inside": all(inside.values()) if inside else None,
+                "truth_inside": inside,
                 "wall_s": stage.get("wall_s"),
                 "checks": {
                     label: {m: c["within"] for m, c in check.get("targets", {}).items()}
