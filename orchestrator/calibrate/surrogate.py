@@ -5,6 +5,14 @@ outputs, with optimiser restarts. Every run is one observation (repeated seeds a
 point are not averaged first), so repeats inform the noise term; given the scatter the
 repeats measured, the noise term may not fall below its lower 95 % confidence bound
 (``noise_floor``), so a few lucky points cannot make a noisy measure look exact.
+
+The length scales are fitted at their maximum a posteriori, under a log-normal prior
+(``LENGTH_SCALE_PRIOR``). By maximum likelihood alone, a calibration's runs (many
+replicates near the answer, a few distinct points elsewhere) are often fitted best by
+wiggles along one parameter and a length scale at its upper bound along the other: the
+surface then says the measure ignores a parameter that the runs far from the answer
+show it answers to. In the staged gravel run (bench/README.md) that put the lifting
+cylinder's angle at the truth at 25.3 +- 1.0 deg where the truth reads 31.3 +- 0.4.
 """
 
 from __future__ import annotations
@@ -12,6 +20,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from scipy.optimize import minimize
 from scipy.stats import chi2
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
@@ -22,6 +31,36 @@ from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 MIN_LENGTH_SCALE = 0.1
 #: Noise variance floor, as a share of the measure's variance over the runs.
 MIN_NOISE = 1e-4
+#: Log-normal prior of every length scale (unit cube): its median and the standard
+#: deviation of its logarithm, so 95 % of the prior lies between 0.25 and 4. Chosen by
+#: leave-one-set-out predictive density on the staged gravel run's 56 runs
+#: (bench/surface_prior.py), where it also predicts the truth's independent replicates.
+LENGTH_SCALE_PRIOR = (1.0, 0.7)
+
+
+def _map_optimizer(kernel, median: float, log_sd: float):
+    """An optimiser for ``GaussianProcessRegressor`` that minimises the negative log
+    marginal likelihood plus the log-normal prior of the kernel's length scales (its
+    hyperparameters are optimised in log space, so the prior is a quadratic there)."""
+    mask = np.concatenate(
+        [
+            np.full(h.n_elements, h.name.endswith("length_scale"))
+            for h in kernel.hyperparameters
+            if not h.fixed
+        ]
+    )
+    centre = np.log(median)
+
+    def optimise(objective, theta0, bounds):
+        def penalised(theta):
+            value, gradient = objective(theta, eval_gradient=True)
+            offset = np.where(mask, theta - centre, 0.0)
+            return value + 0.5 * np.sum(offset**2) / log_sd**2, gradient + offset / log_sd**2
+
+        result = minimize(penalised, theta0, jac=True, method="L-BFGS-B", bounds=bounds)
+        return result.x, result.fun
+
+    return optimise
 
 
 def noise_floor(scatter: float, dof: int) -> float:
@@ -61,7 +100,11 @@ class Surface:
             length_scale=np.full(dim, 0.3), length_scale_bounds=(min_length_scale, 1e2), nu=2.5
         ) + WhiteKernel(max(1e-3, 1.5 * low), (low, high))
         self.model = GaussianProcessRegressor(
-            kernel=kernel, normalize_y=False, n_restarts_optimizer=restarts, random_state=seed
+            kernel=kernel,
+            optimizer=_map_optimizer(kernel, *LENGTH_SCALE_PRIOR),
+            normalize_y=False,
+            n_restarts_optimizer=restarts,
+            random_state=seed,
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)

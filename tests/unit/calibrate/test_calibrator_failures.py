@@ -151,8 +151,16 @@ def test_noise_free_runs_are_not_widened_by_the_surfaces_uncertainty():
 
 
 def test_noise_three_times_the_band_is_averaged_out_by_a_full_grid():
+    """36 single runs, scatter 3x the band: the grid localises the answer near the truth,
+    and the region it reports holds the truth. Before the length scales had a prior
+    (surrogate.py) the surfaces fitted length scales of 3-8 to these runs, claimed a
+    region 0.03 wide in sliding friction, called it ``unique`` and missed the truth."""
     targets = {"aor_deg": band(angle, 0.5), "mass_kg": band(mass, 0.1)}
     result = drive(Factorial(SPACE, targets, levels=6), measures=noisy(0, 1.5, 0.3))
-    assert result.verdict == "unique"
+    assert result.verdict in ("unique", "ambiguous")
     for name, truth in TRUTH.items():
-        assert result.parameters[name] == pytest.approx(truth, abs=0.8 / 5)
+        low, high = SPACE[name]
+        assert result.parameters[name] == pytest.approx(truth, abs=0.2 * (high - low))
+        region_low, region_high = result.analysis.extents[name]
+        assert region_low <= truth <= region_high
+        assert region_high - region_low < 0.4 * (high - low)

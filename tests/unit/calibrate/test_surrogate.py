@@ -1,7 +1,10 @@
 """The Gaussian-process surface of one measure (calibrate/surrogate.py), directly, on
 functions with known answers and noise of known size."""
 
+from pathlib import Path
+
 import numpy as np
+import pandas as pd
 import pytest
 
 from orchestrator.calibrate.surrogate import Surface, believed, noise_floor
@@ -105,3 +108,35 @@ def test_a_linear_measure_on_a_three_level_grid_is_interpolated_between_the_node
     mean, std = Surface(x, y).predict_mean(np.array([[0.283, 0.733]]))
     assert mean[0] == pytest.approx(0.2 + 0.606 * 0.733, abs=0.005)
     assert std[0] < 0.01
+
+
+STAGED_RUNS = Path(__file__).parent / "data" / "staged_gravel_friction_runs.csv"
+STAGED_BOX = {"sliding_friction": (0.2, 0.9), "rolling_friction": (0.05, 0.5)}
+
+
+def staged_runs() -> tuple[np.ndarray, pd.DataFrame, pd.DataFrame]:
+    table = pd.read_csv(STAGED_RUNS, comment="#")
+    low, high = (np.array([STAGED_BOX[n][k] for n in STAGED_BOX]) for k in (0, 1))
+    unit = (table[list(STAGED_BOX)].to_numpy() - low) / (high - low)
+    return unit, table, table["kind"] == "truth"
+
+
+@pytest.mark.parametrize("measure", ["aor_deg", "aor_lower_deg"])
+def test_the_staged_runs_predict_the_truths_own_replicates(measure):
+    """Real engine runs (the staged gravel run's friction stage: 39 of 55 replicate two
+    sets near its answer): fitted to the runs, the surface's mean at the truth agrees with
+    the truth's five independent replicates within 2 combined standard errors. By
+    maximum likelihood alone the lifting cylinder's surface took a length scale of 100
+    along sliding friction and wiggles along rolling, and read 25.2 +- 1.0 deg at the
+    truth, where the replicates read 31.3 +- 0.4 (z = -5.7)."""
+    unit, table, truth = staged_runs()
+    runs = table.loc[~truth, measure].to_numpy()
+    sets = pd.DataFrame(unit[~truth]).round(6).apply(tuple, axis=1)
+    spread = pd.Series(runs).groupby(sets.to_numpy()).agg(["var", "count"]).dropna()
+    dof = int((spread["count"] - 1).sum())
+    pooled = np.sqrt(float((spread["var"] * (spread["count"] - 1)).sum()) / dof)
+    surface = Surface(unit[~truth], runs, min_noise_std=noise_floor(pooled, dof))
+    mean, std = surface.predict_mean(unit[truth][:1])
+    replicates = table.loc[truth, measure].to_numpy()
+    standard_error = replicates.std(ddof=1) / np.sqrt(len(replicates))
+    assert abs(mean[0] - replicates.mean()) < 2 * np.hypot(std[0], standard_error)
