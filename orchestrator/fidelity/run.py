@@ -15,6 +15,7 @@ import itertools
 import logging
 import threading
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from orchestrator.errors import ConfigError, ReadError
@@ -49,6 +50,34 @@ from orchestrator.workflow.schema import Workflow
 log = logging.getLogger(__name__)
 
 
+@dataclass
+class _RungRunner:
+    """Runs one rung's workflow at one parameter set, ``seeds`` times, into the ladder's
+    ledger, and remembers whether any sweep was stopped."""
+
+    out_dir: Path
+    seeds: int
+    workers: int | None
+    stop: threading.Event
+    on_progress: Callable[[Progress], None] | None
+    handle_signals: bool
+    stopped: bool = False
+
+    def __call__(self, workflow: Workflow, point: dict[str, float]) -> list[dict]:
+        sweep = run_sweep(
+            workflow,
+            out=self.out_dir,
+            points=[point],
+            repeats=self.seeds,
+            workers=self.workers,
+            stop=self.stop,
+            on_progress=self.on_progress,
+            handle_signals=self.handle_signals,
+        )
+        self.stopped |= sweep.stopped
+        return sweep.rows
+
+
 def run_ladder(
     source,
     experiment: str | None = None,
@@ -74,50 +103,29 @@ def run_ladder(
     if fidelities:
         sets = list(sets) if sets is not None else [LOW, HIGH]
         check_fidelities_request(base, label, sets)
-    if sets is not None:
-        return _run_sets(
-            base,
-            label,
-            parameter_sets(base, list(sets)),
-            seeds=seeds,
-            out=out,
-            workers=workers,
-            stop=stop,
-            on_progress=on_progress,
-            handle_signals=handle_signals,
-            write=write,
-        )
     config = ladder_config(base)
-    seeds = seeds or config.seeds
+    out_dir = Path(out) if out is not None else base.output_dir
+    run = _RungRunner(
+        out_dir,
+        seeds or config.seeds,
+        workers,
+        stop or threading.Event(),
+        on_progress,
+        handle_signals,
+    )
+    if sets is not None:
+        return _run_sets(base, label, parameter_sets(base, list(sets)), run, write=write)
+    seeds = run.seeds
     rungs = ladder_rungs(base, label)
     workflows = {r.name: rung_workflow(base, r, label) for r in rungs}
     as_given = {s.run_id for s in plan(rung_workflow(base, None, label), [{}], seeds)}
-    out_dir = Path(out) if out is not None else base.output_dir
-    stop = stop or threading.Event()
     rows: dict[str, list[dict]] = {}
-    stopped = False
-
-    def run_rung(name: str, workflow: Workflow) -> list[dict]:
-        nonlocal stopped
-        log.info("fidelity %s: rung %s", label, name)
-        sweep = run_sweep(
-            workflow,
-            out=out_dir,
-            points=[{}],
-            repeats=seeds,
-            workers=workers,
-            stop=stop,
-            on_progress=on_progress,
-            handle_signals=handle_signals,
-        )
-        stopped |= sweep.stopped
-        return sweep.rows
-
     for rung in rungs:
-        if stop.is_set():
-            stopped = True
+        if run.stop.is_set():
+            run.stopped = True
             break
-        rows[rung.name] = run_rung(rung.name, workflows[rung.name])
+        log.info("fidelity %s: rung %s", label, rung.name)
+        rows[rung.name] = run(workflows[rung.name], {})
     add_particle_steps(rows, out_dir)
     given = {r.name for r in rungs if {row["id"] for row in rows.get(r.name, [])} == as_given}
     config_experiment = base.experiment(label)
@@ -135,10 +143,10 @@ def run_ladder(
     )
     judgement = report.judgement
     combination = judgement.combination
-    if len(judgement.knobs) > 1 and combination.overrides and not stop.is_set():
+    if len(judgement.knobs) > 1 and combination.overrides and not run.stop.is_set():
         combined = Rung(COMBINED, COMBINED, combination.overrides)
         found = {
-            name: run_rung(name, rung_workflow(base, rung, label))
+            name: run(rung_workflow(base, rung, label), {})
             for name, rung in ((COMBINED, combined), ("as given", None))
         }
         add_particle_steps(found, out_dir)
@@ -151,7 +159,7 @@ def run_ladder(
             confidence=config.confidence,
         )
     report.workflow, report.experiment, report.kind = base.name, label, config_experiment.kind
-    report.out_dir, report.stopped = out_dir, stopped
+    report.out_dir, report.stopped = out_dir, run.stopped
     report.runs = {name: [row["run_dir"] for row in found] for name, found in rows.items()}
     if write:
         write_report(report)
@@ -180,44 +188,25 @@ def _run_sets(
     base: Workflow,
     label: str,
     chosen: dict[str, dict[str, float]],
+    run: _RungRunner,
     *,
-    seeds: int | None,
-    out: Path | None,
-    workers: int | None,
-    stop: threading.Event | None,
-    on_progress: Callable[[Progress], None] | None,
-    handle_signals: bool,
     write: bool,
 ) -> LadderReport:
     """Every rung at every set, each set judged as one ladder, then the correlation
     across the low and high sets and the fidelities block."""
     config = ladder_config(base)
-    seeds = seeds or config.seeds
+    seeds, out_dir = run.seeds, run.out_dir
     rungs = ladder_rungs(base, label)
     workflows = {r.name: rung_workflow(base, r, label) for r in rungs}
     given_workflow = rung_workflow(base, None, label)
-    out_dir = Path(out) if out is not None else base.output_dir
-    stop = stop or threading.Event()
     rows: dict[tuple[str, str], list[dict]] = {}
-    stopped = False
     for rung in rungs:
         for set_name, point in chosen.items():
-            if stop.is_set():
-                stopped = True
+            if run.stop.is_set():
+                run.stopped = True
                 break
             log.info("fidelity %s: rung %s at %s", label, rung.name, set_name)
-            sweep = run_sweep(
-                workflows[rung.name],
-                out=out_dir,
-                points=[point],
-                repeats=seeds,
-                workers=workers,
-                stop=stop,
-                on_progress=on_progress,
-                handle_signals=handle_signals,
-            )
-            stopped |= sweep.stopped
-            rows[(set_name, rung.name)] = sweep.rows
+            rows[(set_name, rung.name)] = run(workflows[rung.name], point)
     add_particle_steps(rows, out_dir)
     config_experiment = base.experiment(label)
     units = measure_units(config_experiment.kind)
@@ -256,7 +245,7 @@ def _run_sets(
             report.correlations, as_given=as_given, rejected=rejected
         )
     report.workflow, report.experiment, report.kind = base.name, label, config_experiment.kind
-    report.out_dir, report.stopped = out_dir, stopped
+    report.out_dir, report.stopped = out_dir, run.stopped
     report.runs = {f"{r} at {s}": [row["run_dir"] for row in got] for (s, r), got in rows.items()}
     if write:
         write_report(report)
