@@ -36,7 +36,6 @@ time on analytic problems; its runs are niced.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import statistics
 import subprocess
@@ -47,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 import problems
+import tables
 
 HERE = Path(__file__).resolve().parent
 PEERS_PYTHON = HERE / ".venv-peers" / "bin" / "python"
@@ -395,17 +395,12 @@ def table(rows: list[dict]) -> str:
 
 def write_csv(rows: list[dict], path: Path) -> None:
     keys = [k for k, _ in COLUMNS] + ["seeds", "failed", "note"]
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(keys)
-        for r in rows:
-            values = []
-            for k in keys:
-                v = r.get(k)
-                if k == "runs_to_band" and v is None and "runs" in r:
-                    v = "never"
-                values.append("" if v is None else (f"{v:.4g}" if isinstance(v, float) else v))
-            writer.writerow(values)
+    never = {"runs_to_band": "never"}
+    cells = [
+        [r.get(k) if r.get(k) is not None or "runs" not in r else never.get(k) for k in keys]
+        for r in rows
+    ]
+    tables.write_csv(path, keys, cells)
 
 
 def goals(rows: list[dict]) -> list[str]:

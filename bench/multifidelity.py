@@ -24,7 +24,6 @@ case as it ends, so an interrupted run resumes (delete it to start afresh).
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import statistics
@@ -301,13 +300,14 @@ def write_csv(cases: list[dict], path: Path) -> None:
         "truth_in_region",
     ]
     keys += ["probability", "in_band", "cost_in_band", "verdict", "wall_s"]
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow([*keys, "runs_per_level"])
-        for c in cases:
-            c = {**c, "faithful_scatter": _scatter(c)}
-            cells = [f"{c[k]:.4g}" if isinstance(c[k], float) else c[k] for k in keys]
-            writer.writerow([*cells, json.dumps(c["runs_per_level"])])
+    rows = [
+        [
+            *({**c, "faithful_scatter": _scatter(c)}[k] for k in keys),
+            json.dumps(c["runs_per_level"]),
+        ]
+        for c in cases
+    ]
+    tables.write_csv(path, [*keys, "runs_per_level"], rows)
 
 
 def chart(cases: list[dict], path: Path) -> None:

@@ -26,7 +26,6 @@ so an interrupted run resumes where it stopped (delete it to start afresh).
 from __future__ import annotations
 
 import argparse
-import csv
 import itertools
 import json
 import os
@@ -331,11 +330,7 @@ def write_csv(cases: list[dict], path: Path) -> None:
         "verdict",
         "wall_s",
     ]
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(keys)
-        for c in cases:
-            writer.writerow([f"{c[k]:.4g}" if isinstance(c[k], float) else c[k] for k in keys])
+    tables.write_csv(path, keys, [[c[k] for k in keys] for c in cases])
 
 
 def chart(cases: list[dict], path: Path) -> None:

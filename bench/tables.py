@@ -3,7 +3,9 @@ environments, demcal's and the peers', may import it)."""
 
 from __future__ import annotations
 
+import csv
 from collections.abc import Sequence
+from pathlib import Path
 
 
 def aligned(heads: Sequence[str], body: Sequence[Sequence[str]]) -> str:
@@ -21,3 +23,14 @@ def markdown(heads: Sequence[str], body: Sequence[Sequence[str]]) -> str:
     lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     lines += ["| " + " | ".join(row) + " |" for row in body]
     return "\n".join(lines)
+
+
+def write_csv(path: Path, heads: Sequence[str], rows: Sequence[Sequence[object]]) -> None:
+    """A CSV file: floats to 4 significant digits, None as an empty cell."""
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(heads)
+        for row in rows:
+            writer.writerow(
+                "" if v is None else (f"{v:.4g}" if isinstance(v, float) else v) for v in row
+            )
