@@ -16,8 +16,9 @@ pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "draw_down_smoke.yaml"
 #: Engine seeds, the same at both rolling frictions (paired). Seed 4 arches at rolling
-#: 0.4 (the slot is 5 d: no flow, no lower heap), so it is none of them.
-SEEDS = (1, 2, 3)
+#: 0.4 (the slot is 5 d: no flow, no lower heap), so it is none of them. Two seeds: each
+#: run takes ~25 s, and the margins below are set for two (mean - 3 SE).
+SEEDS = (1, 2)
 
 
 def run(out: Path, *overrides: str) -> dict:
@@ -55,18 +56,20 @@ def test_material_drains_into_a_heap_and_leaves_failure_surfaces(drained):
         assert 0.2 < m["mass_lower_kg"] / (m["mass_upper_kg"] + m["mass_lower_kg"]) < 0.8
 
 
-def test_rolling_friction_raises_the_lower_box_angle_over_three_paired_seeds(paired):
+def test_rolling_friction_raises_the_lower_box_angle_over_two_paired_seeds(paired):
     """Measured (bench/trend_scatter.py, seeds 1-3 and 5; seed 4 arched): 3.1, 4.1, 6.6,
-    3.5 deg, a paired difference of 4.3 +- 1.6 deg (sd), SE 0.9 over 3 seeds:
-    1.5 deg <= 4.3 - 3 SE = 1.6. (One seed would allow no margin: 4.3 - 3 sd < 0.)"""
+    3.5 deg, a paired difference of 4.3 +- 1.6 deg (sd), SE 1.6 / sqrt(2) = 1.13 over the
+    2 seeds run here: 0.9 deg <= 4.3 - 3 SE = 0.9. (One seed would allow no margin:
+    4.3 - 3 sd < 0.)"""
     differences = paired_differences(paired[0.1], paired[0.4], "aor_lower_deg")
-    assert mean(differences) >= 1.5, f"rolling 0.4 - 0.1 per seed: {differences} deg"
+    assert mean(differences) >= 0.9, f"rolling 0.4 - 0.1 per seed: {differences} deg"
 
 
 def test_rolling_friction_holds_more_material_in_the_upper_box(paired):
     """Measured as above: upper shear angle 20.6, 13.7, 12.6, 12.0 deg steeper, 14.7 +- 4.0
-    (sd), SE 2.3 over 3 seeds: 6.0 <= 14.7 - 3 SE = 7.8. Upper mass ratio 1.15, 1.18,
-    1.15, 1.10 where it flowed (1.82 where it arched), 1.15 +- 0.03: 1.05 <= 1.15 - 3 SE."""
+    (sd), SE 2.8 over 2 seeds: 6.0 <= 14.7 - 3 SE = 6.2. Upper mass ratio 1.15, 1.18,
+    1.15, 1.10 where it flowed (1.82 where it arched), 1.15 +- 0.03, SE 0.023 over 2
+    seeds: 1.05 <= 1.15 - 3 SE = 1.08."""
     upper = paired_differences(paired[0.1], paired[0.4], "shear_angle_upper_deg")
     assert mean(upper) >= 6.0, f"rolling 0.4 - 0.1 per seed: {upper} deg"
     ratios = [

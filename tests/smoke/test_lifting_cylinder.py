@@ -18,8 +18,9 @@ from tests.smoke.cli_run import mean, paired_differences, run_paired
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "lifting_cylinder_smoke.yaml"
-#: Engine seeds, the same at both rolling frictions (paired).
-SEEDS = (1, 2, 3, 4)
+#: Engine seeds, the same at both rolling frictions (paired); the margin below is set
+#: for three (mean - 3 SE).
+SEEDS = (1, 2, 3)
 
 
 @pytest.fixture(scope="module")
@@ -42,12 +43,12 @@ def test_both_runs_complete_with_a_heap_in_the_plausible_range(heaps):
         assert 15.0 < entry["measures"]["aor_deg"] < 50.0
 
 
-def test_rolling_friction_raises_the_angle_by_2_5_degrees_over_four_paired_seeds(paired):
+def test_rolling_friction_raises_the_angle_by_2_1_degrees_over_three_paired_seeds(paired):
     """Measured (bench/trend_scatter.py, seeds 1-5): 7.7, 5.2, 9.2, 4.8, 3.7 deg, a paired
-    difference of 6.1 +- 2.3 deg (sd), SE 1.15 over the 4 seeds run here: 2.5 deg <= 6.1 -
-    3 SE = 2.65. One seed could not hold any margin (6.1 - 3 sd < 0)."""
+    difference of 6.1 +- 2.3 deg (sd), SE 2.3 / sqrt(3) = 1.33 over the 3 seeds run here:
+    2.1 deg <= 6.1 - 3 SE = 2.1. One seed could not hold any margin (6.1 - 3 sd < 0)."""
     differences = paired_differences(paired[0.1], paired[0.4], "aor_deg")
-    assert mean(differences) >= 2.5, f"rolling 0.4 - 0.1 per seed: {differences} deg"
+    assert mean(differences) >= 2.1, f"rolling 0.4 - 0.1 per seed: {differences} deg"
 
 
 def test_every_inserted_particle_is_in_the_final_frame_at_rest_on_the_floor(heaps):

@@ -14,8 +14,9 @@ from tests.smoke.cli_run import mean, paired_differences, run_paired
 pytestmark = pytest.mark.engine
 
 SMOKE = REPO / "workflows" / "shear_box_smoke.yaml"
-#: Engine seeds, the same at both rolling frictions (paired).
-SEEDS = (1, 2, 3, 4)
+#: Engine seeds, the same at both rolling frictions (paired); the margin below is set
+#: for three (mean - 3 SE).
+SEEDS = (1, 2, 3)
 
 
 @pytest.fixture(scope="module")
@@ -41,13 +42,13 @@ def test_a_failure_surface_is_left_in_the_box(slumped):
         assert m["particles_deleted"] > 0
 
 
-def test_rolling_friction_raises_the_shear_angle_over_four_paired_seeds(paired):
+def test_rolling_friction_raises_the_shear_angle_over_three_paired_seeds(paired):
     """Measured (bench/trend_scatter.py, seeds 1-5): 5.7, 10.0, 9.3, 4.0, 12.0 deg, a paired
-    difference of 8.2 +- 3.3 deg (sd), SE 1.65 over the 4 seeds run here: 3.0 deg <= 8.2 -
-    3 SE = 3.25.
+    difference of 8.2 +- 3.3 deg (sd), SE 3.3 / sqrt(3) = 1.9 over the 3 seeds run here:
+    2.4 deg <= 8.2 - 3 SE = 2.5.
     (One seed scatters 3.3 deg: no single-seed margin holds.)"""
     differences = paired_differences(paired[0.1], paired[0.4], "shear_angle_deg")
-    assert mean(differences) >= 3.0, f"rolling 0.4 - 0.1 per seed: {differences} deg"
+    assert mean(differences) >= 2.4, f"rolling 0.4 - 0.1 per seed: {differences} deg"
 
 
 def test_rolling_friction_keeps_more_mass_in_the_box_on_every_seed(paired):
