@@ -86,9 +86,12 @@ def test_a_multi_fidelity_batch_loop_runs_each_set_at_the_rung_ask_names(
     """ask prints each set with its rung (level); tell takes the set back as printed. The
     cheap rung reads the angle 3 deg low: the answer must still be the faithful one."""
     data = yaml.safe_load(workflow.read_text())
+    # The start (16 smoke and 4 faithful sets) costs 5.6 faithful runs; a budget of 7 adds
+    # six rounds after it, the last with a faithful set, each a stateless ask that refits
+    # every surface from the state file.
     data["calibration"] = {
         "method": "gsmc",
-        "budget_cost": 10,
+        "budget_cost": 7,
         "batch": 2,
         "seed": 0,
         "fidelities": [
