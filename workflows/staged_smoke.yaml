@@ -46,6 +46,6 @@ stages:
   - {name: wall_friction, method: direct, experiments: [inclined_wall],
      assign: {wall_sliding_friction: wall_friction_coefficient}}
   - {name: bulk_friction, method: factorial, experiments: [lifting_cylinder],
-     parameters: [rolling_friction], calibration: {levels: 5, repeats: 2}}
+     parameters: [rolling_friction], calibration: {levels: 4, repeats: 2}}
   - {name: validation, method: validate, experiments: [funnel]}
 output: runs/staged-smoke

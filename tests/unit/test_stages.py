@@ -17,7 +17,7 @@ def test_values_of_earlier_stages_are_fixed_in_the_next_stages_run_specs():
     sub = stage_workflow(workflow, stage, fixed)
     assert [e.label for e in sub.experiments] == ["lifting_cylinder"]
     assert list(sub.parameters) == ["rolling_friction"]
-    assert sub.calibration.method == "factorial" and sub.calibration.levels == 5
+    assert sub.calibration.method == "factorial" and sub.calibration.levels == 4
     (spec,) = build_specs(sub)
     assert spec.material.density == 2860.0
     assert spec.contact.wall_restitution == 0.45
