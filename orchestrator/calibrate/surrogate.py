@@ -32,9 +32,10 @@ MIN_LENGTH_SCALE = 0.1
 #: Noise variance floor, as a share of the measure's variance over the runs.
 MIN_NOISE = 1e-4
 #: Log-normal prior of every length scale (unit cube): its median and the standard
-#: deviation of its logarithm, so 95 % of the prior lies between 0.25 and 4. Chosen by
-#: leave-one-set-out predictive density on the staged gravel run's 56 runs
-#: (bench/surface_prior.py), where it also predicts the truth's independent replicates.
+#: deviation of its logarithm, so 95 % of the prior lies between 0.25 and 4. On the
+#: staged gravel run's runs (bench/surface_prior.py) medians 0.5-2 all predict the
+#: truth's independent replicates within 1.4 standard errors where maximum likelihood is
+#: 5.7 off; a median of 1 shrinks a nearly linear measure's region least.
 LENGTH_SCALE_PRIOR = (1.0, 0.7)
 
 
@@ -75,7 +76,9 @@ class Surface:
     """A fitted surface: ``predict(unit_points) -> (mean, std)`` in the measure's units,
     ``std`` that of a new run; ``predict_mean`` gives the std of the noise-free mean.
     ``min_noise_std``: the least run-to-run scatter to fit (measure units);
-    ``min_length_scale``: the shortest length scale allowed (unit cube)."""
+    ``min_length_scale``: the shortest length scale allowed (unit cube);
+    ``length_scale_prior``: (median, log-sd) of the length scales, None for maximum
+    likelihood."""
 
     def __init__(
         self,
@@ -86,6 +89,7 @@ class Surface:
         restarts: int = 2,
         min_noise_std: float = 0.0,
         min_length_scale: float = MIN_LENGTH_SCALE,
+        length_scale_prior: tuple[float, float] | None = LENGTH_SCALE_PRIOR,
     ):
         x_unit = np.atleast_2d(np.asarray(x_unit, dtype=float))
         y = np.asarray(y, dtype=float)
@@ -101,7 +105,11 @@ class Surface:
         ) + WhiteKernel(max(1e-3, 1.5 * low), (low, high))
         self.model = GaussianProcessRegressor(
             kernel=kernel,
-            optimizer=_map_optimizer(kernel, *LENGTH_SCALE_PRIOR),
+            optimizer=(
+                _map_optimizer(kernel, *length_scale_prior)
+                if length_scale_prior
+                else "fmin_l_bfgs_b"
+            ),
             normalize_y=False,
             n_restarts_optimizer=restarts,
             random_state=seed,
