@@ -6,6 +6,11 @@ The band's half-width is the target's error, plus ``widen`` times the repeat spr
 when set. The answer is the most probable point (ties broken by the least expected
 cumulative error ``sum_i w_i E[((y_i - t_i) / e_i)^2]``), with that probability
 reported; the region is where the probability reaches ``level`` (0.5 by default).
+Beside it, ``not_excluded`` is where no band is excluded (every measure's mean within
+``EXCLUDE_Z`` posterior standard deviations of its band): the parameters the runs cannot
+yet rule out. Where the surfaces are uncertain it is wider than the region, which holds
+only points whose every band is likely; a truth far from the runs can lie outside the
+region and inside ``not_excluded``.
 
 Verdicts follow from the region: ``unique`` when it spans at most ``unique_extent`` of
 every parameter's range; ``ambiguous`` when it is wider (one measure over two
@@ -56,6 +61,8 @@ class Analysis:
     uncertainty: dict[str, float] = field(default_factory=dict)
     #: each band's half-width (the target's error, widened when asked)
     half_widths: dict[str, float] = field(default_factory=dict)
+    #: where no band is excluded (module docstring); empty when every point is excluded
+    not_excluded: Region | None = None
 
     @property
     def precision(self) -> float:
@@ -78,6 +85,15 @@ class Analysis:
             "feasible_fraction": self.feasible_fraction,
             "feasible_extent": {k: list(v) for k, v in self.extents.items()},
             "region": self.region.to_json() if self.region is not None else None,
+            "not_excluded": (
+                {
+                    "z": EXCLUDE_Z,
+                    "extent": {k: list(v) for k, v in self.not_excluded.extents.items()},
+                    "fraction": self.not_excluded.fraction,
+                }
+                if self.not_excluded is not None
+                else None
+            ),
             "conflicts": [list(c) for c in self.conflicts],
             "unreachable": self.unreachable,
             "nearly_parallel": [
@@ -155,6 +171,7 @@ def analyse(
     )
     found = locate(inband, space.dim, level=level, samples=samples, seed=seed)
     region = region_of(space, found, level, inband)
+    plausible = region_of(space, found, level, inband, inside=found.samples.plausible(z=EXCLUDE_Z))
     best = space.from_unit(found.answer)[0]
     cumulative = sum(
         (weights or {}).get(n, 1.0) * ((found.mean[n] - t.value) / t.error) ** 2
@@ -172,6 +189,7 @@ def analyse(
         "region": region,
         "uncertainty": found.std,
         "half_widths": dict(inband.widths),
+        "not_excluded": plausible,
     }
 
     def joined(*parts: str) -> str:
@@ -189,7 +207,6 @@ def analyse(
             advice=joined(told, noisy),
             **common,
         )
-    plausible = region_of(space, found, level, inband, inside=found.samples.plausible(z=EXCLUDE_Z))
     if not plausible.empty:
         return Analysis(
             "ambiguous",
