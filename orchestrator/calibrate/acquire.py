@@ -9,6 +9,12 @@ nothing. A GP classifier of success multiplies the score, so failing regions are
 avoided. When the improvement is flat (zero everywhere, as once the best point is known
 well), the loop explores where it is least certain whether a point is in every band,
 times the probability of success: never an arbitrary candidate.
+
+While the verdict is ``ambiguous`` the region is a strip or a wide patch, and the best
+point alone does not say where it ends: ``map_region`` of a batch's points are then
+chosen by that same membership uncertainty (the region's undecided edge, as in
+level-set estimation), the rest by the improvement. Without them the runs pile up at
+the answer, and the region ends where the runs end rather than where the bands do.
 """
 
 from __future__ import annotations
@@ -39,7 +45,7 @@ REPEAT_NOISE = 0.1
 class Proposal:
     points: np.ndarray  # unit cube
     improvement: float  # the first proposal's expected improvement
-    mode: str  # "ei", "lcb" or "explore"
+    mode: str  # "ei", "lcb" or "explore"; "+map" when some points map the region
     repeats: int  # how many of the points repeat a set already run
 
 
@@ -122,10 +128,12 @@ def propose(
     rng: np.random.Generator,
     acquisition: str = "ei",
     kappa: float = 2.0,
+    map_region: int = 0,
 ) -> Proposal:
     """``q`` proposals by the kriging believer: each is added to the surfaces at its
     predicted mean before the next is chosen. ``observed``: every run's point (unit);
-    ``ok``: which completed; ``complete``: the points with complete runs."""
+    ``ok``: which completed; ``complete``: the points with complete runs;
+    ``map_region``: how many of the ``q`` (the last) map the region's edge."""
     dim = observed.shape[1]
     noisy = any(surfaces[n].noise_std >= REPEAT_NOISE * t.error for n, t in targets.items())
     points = candidates(observed, centre, rng, dim, repeats=noisy)
@@ -154,7 +162,7 @@ def propose(
             improvement = float(ei.max())
             if score.max() <= FLAT * max(best, 1.0):
                 mode = "explore"
-        if mode == "explore":
+        if mode == "explore" or k >= q - map_region:
             score = uncertainty(surfaces, targets, points) * success
         x = points[int(np.argmax(score))]
         chosen.append(x)
@@ -163,6 +171,8 @@ def propose(
         }
     picked = np.array(chosen) if chosen else np.empty((0, dim))
     repeats = sum(1 for x in picked if np.any(np.all(np.isclose(known, x), axis=1)))
+    if map_region and mode != "explore":
+        mode += "+map"
     return Proposal(picked, improvement, mode, repeats)
 
 

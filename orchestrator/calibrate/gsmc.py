@@ -169,6 +169,7 @@ class GSMC(Calibrator):
             rng=np.random.default_rng([self.seed, self.runs]),
             acquisition=self.acquisition,
             kappa=self.kappa,
+            map_region=self._mapping(q, row),
         )
         row.update(
             expected_improvement=proposal.improvement,
@@ -176,6 +177,13 @@ class GSMC(Calibrator):
             repeats_proposed=proposal.repeats,
         )
         return proposal
+
+    def _mapping(self, q: int, row: dict) -> int:
+        """How many of ``q`` proposals map the region (``acquire``): half while the
+        verdict is ambiguous (with one proposal a round, every other round), else none."""
+        if row.get("verdict") != "ambiguous":
+            return 0
+        return (q + len(self.history) % 2) // 2
 
     def _hold(self, points: list[dict[str, float]]) -> list[dict[str, float]]:
         units = self.space.to_unit(points) if points else []
