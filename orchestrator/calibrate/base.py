@@ -312,6 +312,15 @@ class Calibrator:
     def result_extra(self) -> dict[str, Any]:
         return {"seed_spread": self.spread_report()}
 
+    def loop_state(self) -> dict[str, Any]:
+        """What the calibrator learned by asking, beyond its observations (JSON-able): a
+        calibrator rebuilt from a state file (``statefile``) gets it back with
+        ``restore_loop_state`` and asks as the one that never stopped would."""
+        return {}
+
+    def restore_loop_state(self, state: Mapping[str, Any]) -> None:
+        """Take back what ``loop_state`` gave."""
+
     @property
     def runs(self) -> int:
         return len(self.observations)

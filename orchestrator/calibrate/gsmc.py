@@ -178,6 +178,13 @@ class GSMC(Calibrator):
         )
         return proposal
 
+    def loop_state(self) -> dict:
+        """The rounds so far: the stop compares each round with the one before."""
+        return {"history": self.history}
+
+    def restore_loop_state(self, state) -> None:
+        self.history = [dict(row) for row in state.get("history", [])]
+
     def _mapping(self, q: int, row: dict) -> int:
         """How many of ``q`` proposals map the region (``acquire``): half while the
         verdict is ambiguous (with one proposal a round, every other round), else none."""

@@ -214,6 +214,14 @@ class MultiFidelityGSMC(GSMC):
             return self._asked()
         return self._hold(list(zip(self.space.from_unit(points), levels, strict=True)))
 
+    def loop_state(self) -> dict:
+        """The rounds, and how many proposals in a row skipped the faithful level."""
+        return {**super().loop_state(), "since_faithful": self._since_faithful}
+
+    def restore_loop_state(self, state) -> None:
+        super().restore_loop_state(state)
+        self._since_faithful = int(state.get("since_faithful", 0))
+
     def choose_level(self, x_unit: np.ndarray, surfaces=None) -> int:
         """The level whose run at ``x_unit`` shrinks the faithful posterior variance
         most per unit cost (module docstring); the faithful one when it was skipped

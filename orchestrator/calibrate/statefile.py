@@ -1,6 +1,8 @@
 """Ask/tell through a state file, for batch scripts on clusters: ``demcal ask`` prints the
 next parameter sets, ``demcal tell`` records one result; the calibrator is rebuilt from
-the file each time, so the scripts hold no state of their own.
+the file each time, so the scripts hold no state of their own. Each ``ask`` saves what
+the calibrator learned by asking (``Calibrator.loop_state``: GSMC's rounds, which its
+stop compares), so a rebuilt calibrator stops as the one that never stopped would.
 
 A multi-fidelity calibration (``calibration.fidelities``) asks each set at a rung: the
 set ``ask`` prints carries it as ``level`` (run the set with that rung's overrides), and
@@ -29,6 +31,7 @@ def _state_calibrator(source, overrides, state: Path) -> tuple[Calibrator, dict]
         calibrator.tell(
             obs["parameters"], obs.get("measures"), failed=obs.get("failed"), **_at(obs)
         )
+    calibrator.restore_loop_state(data.get("loop", {}))
     return calibrator, data
 
 
@@ -42,12 +45,15 @@ def _at(told: dict) -> dict:
 
 def ask_batch(source, overrides, state: Path, n: int | None = None) -> list[dict[str, float]]:
     """The next parameter sets to run, given everything told into ``state`` so far."""
-    calibrator, _ = _state_calibrator(source, overrides, Path(state))
+    state = Path(state)
+    calibrator, data = _state_calibrator(source, overrides, state)
     if isinstance(calibrator, Factorial):
         told = {tuple(o.params.values()) for o in calibrator.observations}
         todo = [p for p in calibrator.grid if tuple(p.values()) not in told]
         return todo[:n] if n else todo
     asked = calibrator.ask(n)
+    data["loop"] = calibrator.loop_state()
+    state.write_text(json.dumps(data, indent=2, default=float))
     if isinstance(calibrator, MultiFidelityGSMC):
         return [
             {**p, "level": level} for p, level in zip(asked, calibrator.asked_levels, strict=True)

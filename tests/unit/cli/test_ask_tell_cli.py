@@ -3,8 +3,10 @@ import json
 import pytest
 import yaml
 
+from orchestrator.calibrate.gsmc import GSMC
 from orchestrator.cli.commands import main
-from tests.unit.analytic import SPACE, TRUTH, angle, mass
+from orchestrator.workflow.targets import Target
+from tests.unit.analytic import SPACE, TRUTH, angle, drive, mass
 
 
 @pytest.fixture
@@ -53,6 +55,19 @@ def test_a_batch_script_loop_of_ask_and_tell_reaches_the_answer(workflow, tmp_pa
     assert result["runs"] == len(json.loads(state.read_text())["observations"]) <= 16
     for name, truth in TRUTH.items():
         assert abs(result["parameters"][name] - truth) < 0.1
+    # rebuilt from the file at every ask, it stops where the loop that never stopped does
+    # (before the state kept GSMC's rounds, its stop never fired and it ran to the budget)
+    targets = {
+        "aor_deg": Target(value=angle(TRUTH), error=0.7),
+        "heap_height_m": Target(value=mass(TRUTH), error=0.15),
+    }
+    in_process = drive(
+        GSMC(SPACE, targets, budget=16, batch=2, seed=0),
+        measures={"aor_deg": angle, "heap_height_m": mass},
+    )
+    assert "inside its band" in in_process.stop_reason and in_process.runs < 16
+    assert result["runs"] == in_process.runs
+    assert result["parameters"] == pytest.approx(in_process.parameters, abs=0.01)
 
 
 def test_tell_without_measures_or_failure_is_a_clear_error(workflow, tmp_path, capsys):
