@@ -183,7 +183,9 @@ class GSMC(Calibrator):
         return {"history": self.history}
 
     def restore_loop_state(self, state) -> None:
+        """The rounds, and the reason it stopped when one is given (a saved result)."""
         self.history = [dict(row) for row in state.get("history", [])]
+        self._stop_reason = state.get("stop_reason") or self._stop_reason
 
     def _mapping(self, q: int, row: dict) -> int:
         """How many of ``q`` proposals map the region (``acquire``): half while the

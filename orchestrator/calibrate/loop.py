@@ -6,7 +6,9 @@ runs and a calibration that crashed resumes for free: calibrators ask determinis
 so a restarted loop asks the same sets and finds them complete. The measures of one
 parameter set and seed, merged over the experiments, are told to the calibrator; a run
 that failed is told as a failure of its kind. ``analyse`` replays the same loop from the
-ledger alone, running nothing.
+ledger alone, running nothing; when the replay asks what the calibration never ran (its
+calibrator's code changed since), it is told the runs the saved result recorded instead,
+so an analysis never replaces a result with a shorter one.
 """
 
 from __future__ import annotations
@@ -408,6 +410,19 @@ def analyse(out_dir: Path, figures: Figures | None = None) -> Calibration:
 
     cost_dir = out_dir if measures_cost(calibrator, workflow) else None
     finished = drive(calibrator, workflow, evaluate, repeats, cost_dir=cost_dir)
+    saved = _saved_result(out_dir)
+    recorded = len(saved.get("observations", []))
+    if not finished and recorded > len(calibrator.observations):
+        log.warning(
+            "%s: the replay of the calibration's asks left the ledger after %d of its %d "
+            "runs (the calibrator's code or the workflow changed since it ran); analysing "
+            "the runs its saved result recorded instead",
+            out_dir,
+            len(calibrator.observations),
+            recorded,
+        )
+        calibrator = _told_saved(workflow, saved)
+        finished = not saved.get("stopped", False)
     if not calibrator.observations:
         raise ConfigError(
             f"{out_dir}: the ledger holds no finished run of this calibration's first round "
@@ -415,6 +430,29 @@ def analyse(out_dir: Path, figures: Figures | None = None) -> Calibration:
             "calibrate again"
         )
     return _report(calibrator, workflow, out_dir, start, not finished, figures)
+
+
+def _saved_result(out_dir: Path) -> dict[str, Any]:
+    path = out_dir / CALIBRATION_DIR / CALIBRATION_RESULT_NAME
+    try:
+        return json.loads(path.read_text()) if path.exists() else {}
+    except (OSError, ValueError) as error:
+        log.warning("%s: not readable (%s); replaying the ledger alone", path, error)
+        return {}
+
+
+def _told_saved(workflow: Workflow, saved: dict[str, Any]) -> Calibrator:
+    """A calibrator told every run the saved result recorded, in its order, with its
+    rounds and, unless it was stopped, why it stopped."""
+    calibrator = make_calibrator(workflow)
+    for told in saved["observations"]:
+        level = {"level": told["level"]} if told.get("level") is not None else {}
+        calibrator.tell(told["parameters"], told["measures"], failed=told["failed"], **level)
+    state = {"history": saved.get("history", [])}
+    if not saved.get("stopped", False):
+        state["stop_reason"] = saved.get("stop_reason")
+    calibrator.restore_loop_state(state)
+    return calibrator
 
 
 def _save_workflow(workflow: Workflow, out_dir: Path) -> None:

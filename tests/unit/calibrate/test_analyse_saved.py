@@ -1,0 +1,55 @@
+"""``demcal analyse`` after the calibrator's code changed: the replay of its asks leaves the
+ledger, and the analysis is told the runs the saved result recorded instead of
+overwriting it with a shorter one (found when a staged run's check re-analysed its
+44-run friction stage with a newer acquisition and wrote a 16-run result over it)."""
+
+import json
+
+import numpy as np
+
+from orchestrator.calibrate import acquire
+from tests.sweep_workflow import write_workflow
+
+
+def gsmc_workflow(tmp_path, engine):
+    return write_workflow(
+        tmp_path,
+        "calibrate.yaml",
+        engine={"executable": str(engine), "timeout_s": 20},
+        parameters={"rolling_friction": {"low": 0.1, "high": 0.4}},
+        experiments=[
+            {
+                "kind": "lifting_cylinder",
+                "geometry": {"particles": 150},
+                "targets": {"aor_deg": {"value": 30.0, "error": 60.0}},
+            }
+        ],
+        calibration={"method": "gsmc", "budget": 8, "batch": 2, "initial": 4},
+        design=None,
+    )
+
+
+def test_an_analysis_whose_replay_diverges_keeps_the_recorded_runs(tmp_path, monkeypatch):
+    from orchestrator import api
+    from tests.fake_engine import fake_engine
+
+    engine = fake_engine(tmp_path / "engine")
+    out = tmp_path / "out"
+    calibration = api.calibrate(gsmc_workflow(tmp_path, engine), out=out, workers=2)
+    ran = calibration.result.runs
+    assert ran > 4  # it asked beyond its start, so a changed acquisition replays differently
+    proposed = acquire.propose
+
+    def elsewhere(*args, **kwargs):
+        proposal = proposed(*args, **kwargs)
+        proposal.points = np.clip(proposal.points + 0.137, 0.0, 1.0)
+        return proposal
+
+    monkeypatch.setattr(acquire, "propose", elsewhere)
+    analysed = api.analyse(out)
+    assert analysed.result.runs == ran
+    assert analysed.result.parameters == calibration.result.parameters
+    assert analysed.result.stop_reason == calibration.result.stop_reason
+    saved = json.loads((out / "calibration" / "calibration.json").read_text())
+    assert len(saved["observations"]) == ran
+    assert len(saved["history"]) == len(calibration.result.extra["history"])
