@@ -132,3 +132,33 @@ def test_the_saved_analysis_says_what_was_found():
 def test_an_analysis_needs_a_target():
     with pytest.raises(ValueError, match="at least one target"):
         analyse(SPACE, {"a": A}, {})
+
+
+def test_where_no_band_is_excluded_holds_the_region_and_grows_with_the_uncertainty():
+    """Exact surfaces: not excluded is the region itself. The same means with posterior
+    std 0.4 of each band's half-width: points whose bands are only plausible join it, and the region
+    (every band likely) shrinks."""
+    targets = {"a": Target(value=32.4, error=0.5), "m": Target(value=2.0, error=0.1)}
+    known = analyse(SPACE, {"a": A, "m": M}, targets, samples=512)
+    unsure = analyse(
+        SPACE,
+        {"a": _with_std(A, 0.2), "m": _with_std(M, 0.04)},
+        targets,
+        samples=512,
+    )
+    for name in SPACE.names:
+        assert known.not_excluded.spans()[name] == pytest.approx(
+            known.region.spans()[name], rel=0.1
+        )
+        assert unsure.not_excluded.spans()[name] > 1.3 * unsure.region.spans()[name]
+        assert unsure.region.spans()[name] < known.region.spans()[name]
+        lo, hi = unsure.not_excluded.extents[name]
+        klo, khi = known.region.extents[name]
+        assert lo < klo and hi > khi
+    saved = unsure.to_json()["not_excluded"]
+    assert saved["z"] == 2.0 and saved["fraction"] == unsure.not_excluded.fraction
+    assert saved["extent"] == {k: list(v) for k, v in unsure.not_excluded.extents.items()}
+
+
+def _with_std(surface, u):
+    return lambda x: (surface(x)[0], np.full(len(np.atleast_2d(x)), u))
