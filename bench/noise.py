@@ -59,8 +59,11 @@ COLORS = {
 CONFIDENT = 0.9
 
 
-def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET) -> dict:
-    """One calibration of one problem, told the scattered runs."""
+def case(
+    method: str, name: str, scatter: float, seed: int, budget: int = BUDGET, **options
+) -> dict:
+    """One calibration of one problem, told the scattered runs; ``options`` go to GSMC."""
+    from orchestrator.calibrate.analysis import EXCLUDE_Z
     from orchestrator.calibrate.factorial import Factorial
     from orchestrator.calibrate.gsmc import GSMC
     from orchestrator.workflow.targets import Target
@@ -68,7 +71,7 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
     problem = replace(problems.PROBLEMS[name], noise=scatter)
     targets = {m: Target(value=t, error=problem.errors[m]) for m, t in problem.targets.items()}
     if method == "gsmc":
-        cal = GSMC(problem.space, targets, budget=budget, batch=2, seed=seed)
+        cal = GSMC(problem.space, targets, budget=budget, batch=2, seed=seed, **options)
     else:
         cal = Factorial(problem.space, targets, levels=LEVELS, seed=seed)
     rng = np.random.default_rng([seed, 11, int(scatter * 100)])
@@ -81,6 +84,7 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
         for row in result.extra.get("history", [])
         if problem.inside(problem.clean(problems.from_unit(row["answer"], problem.space)))
     ]
+    analysis = result.analysis
     return {
         "method": method,
         "problem": name,
@@ -92,6 +96,12 @@ def case(method: str, name: str, scatter: float, seed: int, budget: int = BUDGET
         "distance": problems.unit_distance(answer, problems.TRUTH, problem.space),
         "to_band_region": problem.distance_to_feasible(answer),
         "truth_in_region": result.region.contains(problems.TRUTH),
+        "truth_not_excluded": bool(
+            analysis.region.inband.probe(
+                problems.to_unit(problems.TRUTH, problem.space)[None]
+            ).plausible(z=EXCLUDE_Z)[0]
+        ),
+        "region_spans": analysis.region.spans(),
         "probability": result.probability,
         "in_band": problem.inside(problem.clean(answer)),
         # the runs told when the loop's answer first had every noise-free measure in band

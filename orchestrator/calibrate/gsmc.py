@@ -61,6 +61,7 @@ class GSMC(Calibrator):
         confidence: float = 0.9,
         precision: float = 0.25,
         settle: float = 0.02,
+        map_region: bool = True,
         seed: int = 0,
         **options,
     ):
@@ -96,6 +97,7 @@ class GSMC(Calibrator):
         self.confidence = confidence
         self.precision = precision
         self.settle = settle
+        self.map_region = map_region
         self.history: list[dict] = []
         self._pending: list[list] = []  # [unit point, params, runs still to tell]
         self._stop_reason: str | None = None
@@ -189,8 +191,9 @@ class GSMC(Calibrator):
 
     def _mapping(self, q: int, row: dict) -> int:
         """How many of ``q`` proposals map the region (``acquire``): half while the
-        verdict is ambiguous (with one proposal a round, every other round), else none."""
-        if row.get("verdict") != "ambiguous":
+        verdict is ambiguous (with one proposal a round, every other round), else none;
+        none at all with ``map_region=False`` (the benchmarks' baseline)."""
+        if not self.map_region or row.get("verdict") != "ambiguous":
             return 0
         return (q + len(self.history) % 2) // 2
 
