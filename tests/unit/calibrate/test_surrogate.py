@@ -123,7 +123,7 @@ def staged_runs() -> tuple[np.ndarray, pd.DataFrame, pd.DataFrame]:
 
 @pytest.mark.parametrize("measure", ["aor_deg", "aor_lower_deg"])
 def test_the_staged_runs_predict_the_truths_own_replicates(measure):
-    """Real engine runs (the staged gravel run's friction stage: 39 of 55 replicate two
+    """Real engine runs (the staged gravel run's friction stage: 21 of 55 repeat two
     sets near its answer): fitted to the runs, the surface's mean at the truth agrees with
     the truth's five independent replicates within 2 combined standard errors. By
     maximum likelihood alone the lifting cylinder's surface took a length scale of 100
