@@ -46,3 +46,25 @@ def write_workflow(directory: Path, name: str = "sweep.yaml", **changes) -> Path
     path = Path(directory) / name
     path.write_text(yaml.safe_dump(workflow_data(**changes), sort_keys=False))
     return path
+
+
+def calibration_workflow(
+    directory: Path, engine: Path, calibration: dict, target: dict | None = None
+) -> Path:
+    """A calibration of rolling friction (0.1-0.4) on the 150-particle cylinder, run by
+    ``engine`` (the stand-in of tests/fake_engine.py), against ``target`` for aor_deg."""
+    return write_workflow(
+        directory,
+        "calibrate.yaml",
+        engine={"executable": str(engine), "timeout_s": 20},
+        parameters={"rolling_friction": {"low": 0.1, "high": 0.4}},
+        experiments=[
+            {
+                "kind": "lifting_cylinder",
+                "geometry": {"particles": 150},
+                "targets": {"aor_deg": target or {"value": 30.0, "error": 60.0}},
+            }
+        ],
+        calibration=calibration,
+        design=None,
+    )

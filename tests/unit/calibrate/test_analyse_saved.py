@@ -8,25 +8,7 @@ import json
 import numpy as np
 
 from orchestrator.calibrate import acquire
-from tests.sweep_workflow import write_workflow
-
-
-def gsmc_workflow(tmp_path, engine):
-    return write_workflow(
-        tmp_path,
-        "calibrate.yaml",
-        engine={"executable": str(engine), "timeout_s": 20},
-        parameters={"rolling_friction": {"low": 0.1, "high": 0.4}},
-        experiments=[
-            {
-                "kind": "lifting_cylinder",
-                "geometry": {"particles": 150},
-                "targets": {"aor_deg": {"value": 30.0, "error": 60.0}},
-            }
-        ],
-        calibration={"method": "gsmc", "budget": 8, "batch": 2, "initial": 4},
-        design=None,
-    )
+from tests.sweep_workflow import calibration_workflow
 
 
 def test_an_analysis_whose_replay_diverges_keeps_the_recorded_runs(tmp_path, monkeypatch):
@@ -35,7 +17,8 @@ def test_an_analysis_whose_replay_diverges_keeps_the_recorded_runs(tmp_path, mon
 
     engine = fake_engine(tmp_path / "engine")
     out = tmp_path / "out"
-    calibration = api.calibrate(gsmc_workflow(tmp_path, engine), out=out, workers=2)
+    gsmc = {"method": "gsmc", "budget": 8, "batch": 2, "initial": 4}
+    calibration = api.calibrate(calibration_workflow(tmp_path, engine, gsmc), out=out, workers=2)
     ran = calibration.result.runs
     assert ran > 4  # it asked beyond its start, so a changed acquisition replays differently
     proposed = acquire.propose

@@ -8,7 +8,8 @@ import pytest
 
 from orchestrator.errors import ConfigError
 from orchestrator.workflow.load import load_workflow
-from tests.sweep_workflow import workflow_data, write_workflow
+from tests.sweep_workflow import calibration_workflow as shared_workflow
+from tests.sweep_workflow import workflow_data
 
 RUNGS = [
     {"name": "smoke", "overrides": {"experiment.geometry.particles": 100}},
@@ -17,21 +18,8 @@ RUNGS = [
 
 
 def calibration_workflow(tmp_path, engine, fidelities=RUNGS):
-    return write_workflow(
-        tmp_path,
-        "calibrate.yaml",
-        engine={"executable": str(engine), "timeout_s": 20},
-        parameters={"rolling_friction": {"low": 0.1, "high": 0.4}},
-        experiments=[
-            {
-                "kind": "lifting_cylinder",
-                "geometry": {"particles": 150},
-                "targets": {"aor_deg": {"value": 30.0, "error": 60.0}},
-            }
-        ],
-        calibration={"method": "gsmc", "budget": 4, "fidelities": fidelities},
-        design=None,
-    )
+    calibration = {"method": "gsmc", "budget": 4, "fidelities": fidelities}
+    return shared_workflow(tmp_path, engine, calibration)
 
 
 def test_each_rung_runs_its_own_decks_tells_its_level_and_measures_its_cost(tmp_path):

@@ -168,24 +168,11 @@ def test_a_calibration_report_counts_the_warnings_its_runs_recorded(tmp_path):
     the number of runs, in the calibration's section."""
     from orchestrator import api
     from tests.fake_engine import calls, fake_engine
-    from tests.sweep_workflow import write_workflow
+    from tests.sweep_workflow import calibration_workflow
 
     engine = fake_engine(tmp_path / "engine")
-    workflow = write_workflow(
-        tmp_path,
-        "calibrate.yaml",
-        engine={"executable": str(engine), "timeout_s": 20},
-        parameters={"rolling_friction": {"low": 0.1, "high": 0.4}},
-        experiments=[
-            {
-                "kind": "lifting_cylinder",
-                "geometry": {"particles": 150},
-                "targets": {"aor_deg": {"value": 27.0, "error": 1.0}},
-            }
-        ],
-        calibration={"method": "factorial", "levels": 3},
-        design=None,
-    )
+    factorial = {"method": "factorial", "levels": 3}
+    workflow = calibration_workflow(tmp_path, engine, factorial, {"value": 27.0, "error": 1.0})
     out = tmp_path / "out"
     api.calibrate(workflow, out=out, workers=2)
     runs = len(calls(engine))
