@@ -186,9 +186,12 @@ def calibration(result: Calibration, fmt: str) -> str:
         f"{data['stop_reason']})",
         "parameters:",
     ]
+    open_extent = (data.get("not_excluded") or {}).get("extent", {})
     for name, value in data["parameters"].items():
         low, high = data["feasible_extent"].get(name, (None, None))
         extent = f"   feasible {low:.4g} .. {high:.4g}" if low is not None else ""
+        if name in open_extent and list(open_extent[name]) != [low, high]:
+            extent += "   not excluded {:.4g} .. {:.4g}".format(*open_extent[name])
         lines.append(f"  {name:<22} {value:.4g}{extent}")
     lines.append("predicted:")
     targets = result.calibrator.targets

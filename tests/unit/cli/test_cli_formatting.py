@@ -8,6 +8,8 @@ import numpy as np
 from orchestrator.calibrate.analysis import Analysis
 from orchestrator.calibrate.base import Calibrator, Result
 from orchestrator.calibrate.loop import Calibration
+from orchestrator.calibrate.region import Region
+from orchestrator.calibrate.space import Space
 from orchestrator.cli import formatting
 from orchestrator.run.pipeline import RunResult
 from orchestrator.stages import StagedCalibration, StageResult
@@ -175,6 +177,22 @@ def test_a_calibration_shows_its_verdict_extents_and_each_prediction_against_its
         "advice: measure another angle",
         f"report: {tmp_path / 'calibration'}",
     ]
+
+
+def test_a_calibration_shows_what_its_runs_cannot_exclude_beside_a_narrower_region(tmp_path):
+    shown = calibration(tmp_path)
+    space = Space.of({"rolling_friction": (0.0, 0.5), "sliding_friction": (0.1, 0.9)})
+    wide = {"rolling_friction": (0.1, 0.4), "sliding_friction": (0.2, 0.8)}
+    shown.result.analysis.not_excluded = Region(space, 0.5, wide, 0.4, 0.9)
+    lines = formatting.calibration(shown, "table").splitlines()
+    assert lines[2] == (
+        f"  {'rolling_friction':<22} 0.2512   feasible 0.22 .. 0.28   not excluded 0.1 .. 0.4"
+    )
+    assert lines[3] == f"  {'sliding_friction':<22} 0.5   not excluded 0.2 .. 0.8"
+    same = calibration(tmp_path)
+    narrow = {"rolling_friction": (0.22, 0.28)}
+    same.result.analysis.not_excluded = Region(space, 0.5, narrow, 0.1, 0.9)
+    assert "not excluded" not in formatting.calibration(same, "table")
 
 
 def test_a_calibration_as_json_carries_the_result_and_where_it_was_written(tmp_path):
