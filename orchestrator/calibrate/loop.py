@@ -24,10 +24,13 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.calibrate.base import FLOW_MEASURE, Calibrator, Result
-from orchestrator.calibrate.factorial import Factorial
-from orchestrator.calibrate.gsmc import GSMC
+from orchestrator.calibrate.from_workflow import (
+    level_workflows,
+    make_calibrator,
+    measure_keys,
+    measures_cost,
+)
 from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
-from orchestrator.calibrate.space import Space
 from orchestrator.errors import ConfigError, ReadError
 from orchestrator.experiments import get_experiment
 from orchestrator.io.enginelog import read_particle_steps
@@ -39,9 +42,7 @@ from orchestrator.sweep.ledger import Ledger
 from orchestrator.sweep.plan import executor_config
 from orchestrator.sweep.run_warnings import WarningCount, folder_warnings
 from orchestrator.workflow.load import load_workflow
-from orchestrator.workflow.overrides import apply_override, override_item
 from orchestrator.workflow.schema import Workflow
-from orchestrator.workflow.targets import Target
 
 log = logging.getLogger(__name__)
 
@@ -78,127 +79,6 @@ class Calibration:
                 for w in self.warnings
             },
         }
-
-
-def measure_keys(workflow: Workflow) -> dict[tuple[str, str], str]:
-    """(experiment label, measure) -> the name the calibrator sees: the measure's own name
-    when no other experiment has it, else ``label.measure``."""
-    owners: dict[str, list[str]] = {}
-    for config in workflow.experiments:
-        for measure in get_experiment(config.kind).measures:
-            owners.setdefault(measure, []).append(config.label)
-    return {
-        (label, measure): measure if len(labels) == 1 else f"{label}.{measure}"
-        for measure, labels in owners.items()
-        for label in labels
-    }
-
-
-def calibration_targets(workflow: Workflow) -> dict[str, Target]:
-    keys = measure_keys(workflow)
-    targets = {
-        keys[(config.label, measure)]: target
-        for config in workflow.experiments
-        for measure, target in config.targets.items()
-    }
-    if not targets:
-        raise ConfigError(
-            "experiments: no experiment has targets; a calibration needs at least one "
-            "(targets: {aor_deg: {value: 30, error: 1}})",
-            field="experiments",
-        )
-    return targets
-
-
-def make_calibrator(workflow: Workflow, workers: int = 1) -> Calibrator:
-    cfg = workflow.calibration
-    if cfg is None:
-        raise ConfigError(
-            "calibration: the workflow has no calibration block; add e.g. "
-            "calibration: {method: factorial, levels: 4}",
-            field="calibration",
-        )
-    if not workflow.parameters:
-        raise ConfigError(
-            "parameters: a calibration needs free parameters with low/high bounds",
-            field="parameters",
-        )
-    space = Space.of(workflow.parameters)
-    targets = calibration_targets(workflow)
-    unknown = sorted(set(cfg.weights) - set(targets))
-    if unknown:
-        raise ConfigError(
-            f"calibration.weights.{unknown[0]}: not a targeted measure; targeted: "
-            f"{', '.join(targets)}",
-            field=f"calibration.weights.{unknown[0]}",
-        )
-    common = {
-        "weights": cfg.weights,
-        "widen": cfg.widen,
-        "unique_extent": cfg.unique_extent,
-        "level": cfg.region_level,
-        "seed": cfg.seed,
-    }
-    if cfg.method == "factorial":
-        if isinstance(cfg.levels, dict):
-            missing = sorted(set(space.names) - set(cfg.levels))
-            if missing:
-                raise ConfigError(
-                    f"calibration.levels: no levels for free parameter {missing[0]!r}",
-                    field="calibration.levels",
-                )
-        return Factorial(space, targets, levels=cfg.levels, **common)
-    options = {
-        "batch": cfg.batch or workers,
-        "acquisition": cfg.acquisition,
-        "improvement_tol": cfg.improvement_tol,
-        "repeats": cfg.repeats,
-        "confidence": cfg.confidence,
-        "precision": cfg.precision,
-        **common,
-    }
-    if cfg.fidelities:
-        given = [f.cost for f in cfg.fidelities]
-        return MultiFidelityGSMC(
-            space,
-            targets,
-            levels=[f.name for f in cfg.fidelities],
-            costs=[1.0 if c is None else c for c in given] if None in given else given,
-            budget_cost=cfg.budget_cost or cfg.budget,
-            cheap_initial=cfg.initial,
-            **options,
-        )
-    return GSMC(space, targets, budget=cfg.budget, initial=cfg.initial, **options)
-
-
-def level_workflows(workflow: Workflow) -> dict[str, Workflow]:
-    """Each rung's workflow: ``calibration.fidelities``' overrides applied (an
-    ``experiment.`` path to every experiment); {} without fidelities."""
-    cfg = workflow.calibration
-    if cfg is None or not cfg.fidelities:
-        return {}
-    base = workflow.model_dump(mode="json", exclude_unset=True)
-    out = {}
-    for rung in cfg.fidelities:
-        data = json.loads(json.dumps(base))
-        for path, value in rung.overrides.items():
-            indices = range(len(workflow.experiments)) if path.startswith("experiment.") else [0]
-            for index in indices:
-                apply_override(data, override_item(path, value, index))
-        try:
-            out[rung.name] = load_workflow(data)
-        except ConfigError as exc:
-            raise ConfigError(
-                f"calibration.fidelities.{rung.name}: {exc}", exc.field or "calibration.fidelities"
-            ) from None
-    return out
-
-
-def measures_cost(calibrator: Calibrator, workflow: Workflow) -> bool:
-    """Whether the runs' particle-steps are told as their cost: a multi-fidelity
-    calibration where some rung gives no cost."""
-    cfg = workflow.calibration
-    return isinstance(calibrator, MultiFidelityGSMC) and any(f.cost is None for f in cfg.fidelities)
 
 
 def _point_runs(workflow: Workflow, point: dict[str, float], repeats: int):

@@ -15,8 +15,8 @@ from pathlib import Path
 
 from orchestrator.calibrate.base import Calibrator, Result
 from orchestrator.calibrate.factorial import Factorial
+from orchestrator.calibrate.from_workflow import make_calibrator
 from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
-from orchestrator.calibrate.loop import make_calibrator
 from orchestrator.errors import ConfigError
 from orchestrator.workflow.load import load_workflow
 

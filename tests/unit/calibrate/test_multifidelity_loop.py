@@ -76,7 +76,7 @@ def test_a_calibration_lists_the_warnings_its_runs_raised_counted(tmp_path):
 
 
 def test_calibration_initial_sizes_the_cheapest_rungs_start(tmp_path):
-    from orchestrator.calibrate.loop import make_calibrator
+    from orchestrator.calibrate.from_workflow import make_calibrator
 
     data = workflow_data(
         calibration={"method": "gsmc", "initial": 4, "fidelities": RUNGS}, design=None

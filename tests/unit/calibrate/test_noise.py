@@ -7,8 +7,8 @@ import pytest
 
 from orchestrator.calibrate.advice import repeats_needed
 from orchestrator.calibrate.factorial import Factorial
+from orchestrator.calibrate.from_workflow import make_calibrator
 from orchestrator.calibrate.gsmc import GSMC
-from orchestrator.calibrate.loop import make_calibrator
 from orchestrator.calibrate.surrogate import Surface, noise_floor
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.targets import Target

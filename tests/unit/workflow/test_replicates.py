@@ -154,7 +154,7 @@ def test_a_plain_target_dumps_without_replicate_fields():
 
 
 def test_a_calibration_uses_the_band_of_the_replicates(smoke_workflow, tmp_path):
-    from orchestrator.calibrate.loop import calibration_targets, make_calibrator
+    from orchestrator.calibrate.from_workflow import calibration_targets, make_calibrator
 
     data = workflow_with(smoke_workflow, tmp_path, {"replicates": REPLICATES})
     data["calibration"] = {"method": "factorial", "levels": 3}
