@@ -56,7 +56,7 @@ def run_all(log: Path) -> list[dict]:
                 for variant, on in VARIANTS.items():
                     if (variant, name, scatter, seed) in seen:
                         continue
-                    case = {**noise.case("gsmc", name, scatter, seed, map_region=on)}
+                    case = noise.case("gsmc", name, scatter, seed, map_region=on)
                     case["variant"] = variant
                     out.write(json.dumps(case, default=float) + "\n")
                     out.flush()

@@ -323,7 +323,8 @@ def _saved_result(out_dir: Path) -> dict[str, Any]:
 
 def _told_saved(workflow: Workflow, saved: dict[str, Any]) -> Calibrator:
     """A calibrator told every run the saved result recorded, in its order, with its
-    rounds and, unless it was stopped, why it stopped."""
+    rounds and, unless it was stopped, why it stopped. A multi-fidelity run's measured
+    cost is not saved, so a rung without a given cost counts as 1 here."""
     calibrator = make_calibrator(workflow)
     for told in saved["observations"]:
         level = {"level": told["level"]} if told.get("level") is not None else {}
