@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import logging
+import statistics
 import threading
 import time
 from dataclasses import asdict, dataclass, field
@@ -24,8 +25,9 @@ from orchestrator.calibrate.objective import compare
 from orchestrator.errors import ConfigError
 from orchestrator.layout import STAGE_FILE, STAGES_DIR, STAGES_SUMMARY, WORKFLOW_COPY
 from orchestrator.report.calibration_plots import calibration_figures
-from orchestrator.run.runspec import build_specs, content_id
+from orchestrator.run.runspec import content_id
 from orchestrator.sweep.launcher import run_sweep
+from orchestrator.sweep.results import failure_summary
 from orchestrator.workflow.configs import StageConfig
 from orchestrator.workflow.load import load_workflow
 from orchestrator.workflow.schema import Workflow
@@ -193,30 +195,57 @@ def _density(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
     )
 
 
-def _measure_once(sub: Workflow, stage_dir: Path, options) -> dict[str, dict]:
-    """Run each experiment of ``sub`` once at its values; label -> ledger row."""
-    report = run_sweep(sub, out=stage_dir, points=[{}], repeats=1, **options)
-    by_id = {row["id"]: row for row in report.rows}
-    return {spec.label: by_id.get(spec.run_id, {}) for spec in build_specs(sub)}
+def _measure(sub: Workflow, stage_dir: Path, options, repeats: int = 1) -> dict[str, list[dict]]:
+    """Run each experiment of ``sub`` at its values on ``repeats`` engine seeds; label ->
+    its ledger rows."""
+    report = run_sweep(sub, out=stage_dir, points=[{}], repeats=repeats, **options)
+    rows: dict[str, list[dict]] = {config.label: [] for config in sub.experiments}
+    for row in report.rows:
+        rows.setdefault(row["label"], []).append(row)
+    return rows
 
 
-def _judge(sub: Workflow, rows: dict[str, dict]) -> tuple[dict, bool]:
+def _seed_mean(runs: list[dict]) -> tuple[dict[str, float], dict[str, float]]:
+    """Mean and seed standard deviation (0 for one run) of each numeric measure."""
+    numeric = [
+        m
+        for m, v in runs[0]["measures"].items()
+        if isinstance(v, int | float) and not isinstance(v, bool)
+    ]
+    values = {m: [float(r["measures"][m]) for r in runs if m in r["measures"]] for m in numeric}
+    mean = {m: statistics.fmean(v) for m, v in values.items()}
+    spread = {m: statistics.stdev(v) if len(v) > 1 else 0.0 for m, v in values.items()}
+    return mean, spread
+
+
+def _judge(sub: Workflow, rows: dict[str, list[dict]]) -> tuple[dict, bool]:
+    """Each targeted measure's seed mean against its band. A failed run is listed with its
+    kind and reason; the others are judged without it. No complete run: not inside."""
     checks, all_inside = {}, True
     for config in sub.experiments:
-        row = rows.get(config.label, {})
-        if row.get("status") != "complete":
+        runs = rows.get(config.label, [])
+        complete = [r for r in runs if r.get("status") == "complete"]
+        failures = [failure_summary(r) for r in runs if r.get("status") != "complete"]
+        if not complete:
             checks[config.label] = {
-                "status": row.get("status", "missing"),
-                "failure": row.get("failure_reason"),
+                "status": runs[0].get("status", "missing") if runs else "missing",
+                "failure": failures[0]["failure_reason"] if failures else None,
+                "failures": failures,
             }
             all_inside = False
             continue
-        comparisons = {c.measure: c.to_json() for c in compare(row["measures"], config.targets)}
+        mean, spread = _seed_mean(complete)
+        comparisons = {
+            c.measure: {**c.to_json(), "runs": len(complete), "seed_std": spread[c.measure]}
+            for c in compare(mean, config.targets)
+        }
         all_inside &= all(c["within"] for c in comparisons.values())
         checks[config.label] = {
             "status": "complete",
             "targets": comparisons,
-            "measures": row["measures"],
+            "measures": mean,
+            "runs": len(complete),
+            "failures": failures,
         }
     return checks, all_inside
 
@@ -224,9 +253,8 @@ def _judge(sub: Workflow, rows: dict[str, dict]) -> tuple[dict, bool]:
 def _direct(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
     targets = {m: t for e in sub.experiments for m, t in e.targets.items()}
     values = {parameter: targets[measure].value for parameter, measure in stage.assign.items()}
-    checks, inside = _judge(
-        sub.with_values(values), _measure_once(sub.with_values(values), stage_dir, options)
-    )
+    resolved = sub.with_values(values)
+    checks, inside = _judge(resolved, _measure(resolved, stage_dir, options, stage.repeats))
     return StageResult(
         stage.name,
         stage.method,
@@ -253,7 +281,7 @@ def _calibrate(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
 
 
 def _validate(sub: Workflow, stage, fixed, stage_dir, options) -> StageResult:
-    checks, inside = _judge(sub, _measure_once(sub, stage_dir, options))
+    checks, inside = _judge(sub, _measure(sub, stage_dir, options, stage.repeats))
     return StageResult(
         stage.name,
         stage.method,

@@ -240,6 +240,8 @@ class StageConfig(Strict):
     the stage's experiments; ``calibration`` holds that method's settings (levels,
     budget, ...). ``validate``: run the experiments with the final values and judge each
     targeted measure against its band. Values found in a stage are fixed for the next.
+    ``repeats``: engine seeds a ``direct`` or ``validate`` stage runs each experiment on;
+    the seed mean is judged (one run is a draw, not a value).
     """
 
     #: A token: the stage's folder is ``stages/<name>``.
@@ -250,6 +252,7 @@ class StageConfig(Strict):
     assign: dict[str, str] = Field(default_factory=dict)
     calibration: dict[str, Any] = Field(default_factory=dict)
     max_runs: int = Field(4, ge=1, description="density solver runs at most")
+    repeats: int = Field(1, ge=1, description="engine seeds per experiment (direct, validate)")
 
 
 #: The knobs of the default fidelity ladders (orchestrator/fidelity/ladder.py builds them).

@@ -281,6 +281,12 @@ class Workflow(Strict):
                 f"{where}.calibration: only factorial and gsmc stages take settings",
                 field=f"{where}.calibration",
             )
+        if stage.repeats > 1 and stage.method not in ("direct", "validate"):
+            raise ConfigError(
+                f"{where}.repeats: {stage.repeats} seeds are for direct and validate stages; "
+                f"a {stage.method} stage sets its own (calibration.repeats for gsmc)",
+                field=f"{where}.repeats",
+            )
 
     def _check_design(self, design: DesignConfig) -> None:
         """Design parameters are known, sampled ones have ranges, listed values are valid."""

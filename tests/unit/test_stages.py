@@ -99,6 +99,7 @@ def test_no_overlap_stops_the_procedure_with_a_clear_message(monkeypatch, tmp_pa
         ({"experiments": ["nope"]}, "no experiment named 'nope'"),
         ({"method": "factorial", "parameters": []}, "needs free parameters"),
         ({"parameters": ["sliding_friction"]}, "'sliding_friction' has no range"),
+        ({"repeats": 3}, r"repeats: 3 seeds are for direct and validate stages"),
     ],
 )
 def test_stage_errors_name_the_stage_and_field(edit, message):
@@ -126,3 +127,67 @@ def test_each_stage_records_its_own_wall_time_and_a_rerun_keeps_it(monkeypatch, 
     monkeypatch.setattr(stages.time, "monotonic", lambda: 1e9)
     again = run_stages(STAGED, out=tmp_path)
     assert [s.wall_s for s in again.stages] == [1.0, 30.0, 1.0, 1.0, 1.0]
+
+
+def test_a_validation_judges_the_seed_mean_and_lists_a_failed_run(monkeypatch, tmp_path):
+    """Funnel target 22 +- 3: seeds reading 18.5 and 24.5 average 21.5, inside, though the
+    first alone is outside; the third seed's failure is listed with its kind and reason and
+    left out of the mean."""
+    from orchestrator.sweep.launcher import SweepReport
+
+    workflow = load_workflow(STAGED, ["stages.4.repeats=3"])
+    stage = workflow.stages[4]
+    sub = stage_workflow(workflow, stage, {})
+    asked = {}
+
+    def fake_sweep(sub, *, out, points, repeats, **options):
+        asked["repeats"] = repeats
+        row = {"label": "funnel", "parameters": {}, "failure_kind": None, "failure_reason": None}
+        rows = [
+            {**row, "id": "a", "seed": 1, "status": "complete", "measures": {"aor_deg": 18.5}},
+            {**row, "id": "b", "seed": 2, "status": "complete", "measures": {"aor_deg": 24.5}},
+            {
+                **row,
+                "id": "c",
+                "seed": 3,
+                "status": "failed",
+                "measures": {},
+                "failure_kind": "unstable",
+                "failure_reason": "particles left the box",
+            },
+        ]
+        return SweepReport(out, None, {}, rows=rows)
+
+    monkeypatch.setattr(stages, "run_sweep", fake_sweep)
+    result = stages.RUNNERS["validate"](sub, stage, {}, tmp_path, {})
+    check = result.details["checks"]["funnel"]
+    assert asked["repeats"] == 3
+    assert result.verdict == "pass"
+    assert check["targets"]["aor_deg"]["value"] == pytest.approx(21.5)
+    assert check["targets"]["aor_deg"]["seed_std"] == pytest.approx(4.243, abs=1e-3)
+    assert check["runs"] == 2
+    assert [(f["seed"], f["failure_kind"]) for f in check["failures"]] == [(3, "unstable")]
+
+
+def test_a_validation_whose_every_run_failed_fails_with_the_reason(monkeypatch, tmp_path):
+    from orchestrator.sweep.launcher import SweepReport
+
+    workflow = load_workflow(STAGED)
+    stage = workflow.stages[4]
+    sub = stage_workflow(workflow, stage, {})
+    row = {
+        "label": "funnel",
+        "id": "a",
+        "seed": 1,
+        "parameters": {},
+        "status": "failed",
+        "measures": {},
+        "failure_kind": "timeout",
+        "failure_reason": "ran past 300 s",
+    }
+    monkeypatch.setattr(
+        stages, "run_sweep", lambda *a, out, **k: SweepReport(out, None, {}, rows=[row])
+    )
+    result = stages.RUNNERS["validate"](sub, stage, {}, tmp_path, {})
+    assert result.verdict == "fail"
+    assert result.details["checks"]["funnel"]["failure"] == "ran past 300 s"
