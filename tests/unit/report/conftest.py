@@ -31,6 +31,8 @@ def staged_out(tmp_path, monkeypatch):
                                 "error": 3.0,
                                 "normalised": 1.8,
                                 "within": False,
+                                "runs": 3,
+                                "seed_std": 1.2,
                             }
                         },
                     }

@@ -20,6 +20,7 @@ def test_the_report_is_one_file_naming_every_stage_and_its_verdict(staged_out):
     assert re.search(r'class="verdict ambiguous">ambiguous', html)
     assert re.search(r'class="verdict fail">fail', html)
     assert "0.2 .. 0.35" in html
+    assert "27.5 <small>(mean of 3 seeds, sd 1.2)</small>" in html
     assert not re.search(r'<(img|script|link)[^>]+(src|href)="(?!data:|#)', html)
     summary = json.loads(json_path.read_text())
     assert [s["verdict"] for s in summary["stages"]][-1] == "fail"
