@@ -4,9 +4,11 @@
 #   2. particle-wall restitution from a drop test and 3. particle-wall friction from an
 #      inclined wall (direct measurements: the lab value is the parameter),
 #   4. sliding and rolling friction by GSMC against a periodic draw-down slab (lower
-#      heap angle, upper shear angle) and a 1000-sphere lifting cylinder (angle of
-#      repose), 2 engine seeds per set, at most 64 runs (~50 min on 2 cores),
-#   5. validation on a funnel test that no stage used.
+#      heap angle, upper shear angle), a 1000-sphere lifting cylinder and a funnel
+#      (angles of repose), 2 engine seeds per set, at most 64 runs (~40 min on 2 cores).
+#      The draw-down and the cylinder alone leave a ridge (both rise with either
+#      friction; bench/README.md "Staged gravel"): the funnel's heap crosses it,
+#   5. validation on a rotating drum that no stage used, its mean over 3 seeds.
 # The targets are made by these decks at a documented truth, with engine seeds 101-105
 # that no calibration run uses (bench/staged_gravel.py targets): each is given as its 5
 # replicates, so its band is their 95 % Student-t half-width, at least the lab band
@@ -74,15 +76,28 @@ experiments:
   - kind: funnel
     targets:
       aor_deg: {replicates: [23.68, 22.91, 23.60, 23.47, 23.99], error_floor: 1.0}
+  - kind: rotating_drum
+    geometry:
+      particles: 500
+      length: 0.035           # m, 7 d
+      froude: 9.0e-3
+      spin_up_revolutions: 0.15
+      measure_revolutions: 0.2
+      frames: 6
+    fidelity: {timestep_fraction: 0.2}
+    targets:
+      dynamic_aor_deg:        # deg; floor: the lab band, 1 deg
+        replicates: [45.19, 45.62, 43.20, 44.74, 44.42]
+        error_floor: 1.0
 stages:
   - {name: density, method: density, experiments: [density_box]}
   - {name: wall_restitution, method: direct, experiments: [wall_drop],
      assign: {wall_restitution: restitution}}
   - {name: wall_friction, method: direct, experiments: [inclined_wall],
      assign: {wall_sliding_friction: wall_friction_coefficient}}
-  - {name: bulk_friction, method: gsmc, experiments: [draw_down, lifting_cylinder],
+  - {name: bulk_friction, method: gsmc, experiments: [draw_down, lifting_cylinder, funnel],
      parameters: [sliding_friction, rolling_friction],
      calibration: {budget: 64, batch: 2, repeats: 2}}
-  - {name: validation, method: validate, experiments: [funnel]}
+  - {name: validation, method: validate, experiments: [rotating_drum], repeats: 3}
 executor: {kind: local, workers: 2}
 output: runs/staged-gravel
