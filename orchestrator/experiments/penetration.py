@@ -4,7 +4,8 @@ A bed settles in an open cylinder; a rod with a conical tip starts with its tip 
 top of the bed and is pushed down along the axis at a constant speed to ``depth_fraction``
 of the bed height. The vertical force on the rod is printed against the tip depth (the
 force-depth curve); the measures are the force at stated depths (averaged over half a
-particle diameter around each, single contacts make the curve jagged) and the slope of a
+particle diameter around each, single contacts make the curve jagged), the force at the
+deepest of them as one number a target or a qualification can judge, and the slope of a
 straight line through the whole curve.
 """
 
@@ -47,12 +48,13 @@ class PenetrationGeometry(Geometry):
 class Penetration(Experiment):
     kind = "penetration"
     chapter = "§1.8 Outlook on the Calibration of Cohesive Materials, Table 1.2: penetration test"
-    version = 1
+    version = 2
     template = "penetration.in.j2"
     Geometry = PenetrationGeometry
     measures: ClassVar[dict[str, str]] = {
         "penetration_force_n": "N",
         "penetration_depth_m": "m",
+        "force_at_final_depth_n": "N",
         "max_force_n": "N",
         "force_gradient_n_m": "N/m",
     }
@@ -102,6 +104,7 @@ class Penetration(Experiment):
         return {
             "penetration_force_n": curve.forces_n,
             "penetration_depth_m": depths,
+            "force_at_final_depth_n": curve.forces_n[-1],
             "max_force_n": curve.max_force_n,
             "force_gradient_n_m": curve.gradient_n_m,
         }

@@ -73,7 +73,7 @@ LAB_BANDS: dict[str, Band] = {
     "restitution": Band(0.02),
     "bulk_stiffness_loading_pa": Band(0.05, relative=True),
     "bulk_stiffness_unloading_pa": Band(0.05, relative=True),
-    "penetration_force_n": Band(0.05, relative=True),
+    "force_at_final_depth_n": Band(0.05, relative=True),
     "force_gradient_n_m": Band(0.05, relative=True),
 }
 

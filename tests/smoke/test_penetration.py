@@ -29,6 +29,7 @@ def test_the_force_grows_with_depth(pushes):
     for entry in pushes.values():
         forces = entry["measures"]["penetration_force_n"]
         assert forces[-1] > forces[1] > forces[0] >= 0.0
+        assert entry["measures"]["force_at_final_depth_n"] == forces[-1]
         assert entry["measures"]["force_gradient_n_m"] > 0.0
 
 
