@@ -1,9 +1,10 @@
 """Multi-fidelity GSMC against single-fidelity GSMC on an analytic two-level problem.
 
 The faithful deck is bench/problems.py's crossing problem (aor + mass) with every run
-scattered by one band; the cheap deck (bench/mf_surface.py's ``cheap``) is flatter
-(0.75 of the response about the box centre), shifted by 2 bands x (0.5 + sliding
-friction in the unit box), scattered by 1.5 bands, and 20x cheaper. 5 seeds each:
+scattered by one band (``--problem three_parameter``: restitution as a third parameter,
+a rebound height as a third measure; ``MF_PROBLEMS``); the cheap deck (bench/mf_surface.py's
+``cheap``) is flatter (0.75 of the response about the box centre), shifted by 2 bands
+x (0.5 + sliding friction in the unit box), scattered by 1.5 bands, and 20x cheaper. 5 seeds each:
 ``MultiFidelityGSMC`` (levels smoke/faithful, costs 1/20) against ``GSMC`` on the
 faithful deck alone, both at confidence 0.9 and the same precision, batches of 2.
 
@@ -17,8 +18,9 @@ cost at which the answer first is, and stays, inside the bands.
     .venv/bin/python bench/multifidelity.py --precision 1.0 # a looser stop
     .venv/bin/python bench/multifidelity.py --chart-only
 
-Writes bench/out/multifidelity.{json,csv,png}; bench/out/multifidelity.jsonl holds every
-case as it ends, so an interrupted run resumes (delete it to start afresh).
+Writes bench/out/multifidelity.{json,csv,png} (``multifidelity_<problem>.*`` for another
+problem); the .jsonl beside them holds every case as it ends, so an interrupted run
+resumes (delete it to start afresh).
 """
 
 from __future__ import annotations
@@ -29,7 +31,9 @@ import os
 import statistics
 import sys
 import time
+from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import mf_surface as models
@@ -41,36 +45,130 @@ HERE = Path(__file__).resolve().parent
 SEEDS = (0, 1, 2, 3, 4)
 LEVELS = ("smoke", "faithful")
 COSTS = (1.0, 20.0)
-BUDGET = 40  # runs of the single-fidelity GSMC; faithful-run equivalents of the MF one
+#: Runs of the single-fidelity GSMC, faithful-run equivalents of the MF one, per problem:
+#: above what either needs, so that neither stops on it.
+BUDGETS = {"crossing": 40, "three_parameter": 80}
 METHODS = ("gsmc_mf", "gsmc")
 COLORS = {"gsmc_mf": "tab:blue", "gsmc": "tab:gray"}
-PROBLEM = problems.PROBLEMS["crossing"]
 
 
-def evaluate(level: str, params, rng, faithful_scatter: float) -> dict[str, float]:
+@dataclass(frozen=True)
+class MFProblem:
+    """A faithful deck and a cheap one over a parameter box; the targets are the faithful
+    measures at ``truth``, with bands ``errors``."""
+
+    name: str
+    space: Mapping[str, tuple[float, float]]
+    truth: Mapping[str, float]
+    errors: Mapping[str, float]
+    faithful: Callable[[str, Mapping[str, float]], float]
+    cheap: Callable[[str, Mapping[str, float]], float]
+
+    @property
+    def targets(self) -> dict[str, float]:
+        return {m: self.faithful(m, self.truth) for m in self.errors}
+
+    def clean(self, params: Mapping[str, float]) -> dict[str, float]:
+        return {m: self.faithful(m, params) for m in self.errors}
+
+    def cumulative(self, values: Mapping[str, float]) -> float:
+        return float(sum(((values[m] - t) / self.errors[m]) ** 2 for m, t in self.targets.items()))
+
+    def inside(self, values: Mapping[str, float]) -> bool:
+        return all(abs(values[m] - t) <= self.errors[m] for m, t in self.targets.items())
+
+    def to_unit(self, params: Mapping[str, float]) -> np.ndarray:
+        return np.array([(params[n] - lo) / (hi - lo) for n, (lo, hi) in self.space.items()])
+
+    def from_unit(self, unit) -> dict[str, float]:
+        return {
+            n: lo + float(u) * (hi - lo)
+            for (n, (lo, hi)), u in zip(self.space.items(), unit, strict=True)
+        }
+
+    def distance(self, params: Mapping[str, float]) -> float:
+        return float(np.linalg.norm(self.to_unit(params) - self.to_unit(self.truth)))
+
+
+#: A third parameter (restitution) and a third measure that answers mostly to it (a
+#: rebound height); the crossing pair gains a slight restitution term. Three parameters:
+#: GSMC's own start and the shape it must learn grow, the discrepancy stays as simple.
+SPACE_3 = {**problems.SPACE, "restitution": (0.1, 0.9)}
+TRUTH_3 = {**problems.TRUTH, "restitution": 0.45}
+ERRORS_3 = {**problems.CROSSING, "rebound_m": 0.004}
+CENTRE_3 = {n: 0.5 * (lo + hi) for n, (lo, hi) in SPACE_3.items()}
+
+
+def faithful_3(name: str, params: Mapping[str, float]) -> float:
+    s, e = params["sliding_friction"], params["restitution"]
+    if name == "aor_deg":
+        return problems.measure(name, params) - 3.0 * e
+    if name == "mass_kg":
+        return problems.measure(name, params) + 0.5 * e
+    return 0.02 + 0.08 * e * e - 0.01 * s
+
+
+def cheap_3(name: str, params: Mapping[str, float]) -> float:
+    """As bench/mf_surface.py's ``cheap``: flattened to CHEAP_SLOPE about the box centre,
+    shifted by CHEAP_SHIFT bands x (0.5 + sliding friction in the unit box)."""
+    centre = faithful_3(name, CENTRE_3)
+    lo, hi = SPACE_3["sliding_friction"]
+    sliding = (params["sliding_friction"] - lo) / (hi - lo)
+    flat = centre + models.CHEAP_SLOPE * (faithful_3(name, params) - centre)
+    return flat + models.CHEAP_SHIFT * ERRORS_3[name] * (0.5 + sliding)
+
+
+MF_PROBLEMS = {
+    "crossing": MFProblem(
+        "crossing",
+        problems.SPACE,
+        problems.TRUTH,
+        dict(problems.CROSSING),
+        models.faithful,
+        models.cheap,
+    ),
+    "three_parameter": MFProblem(
+        "three_parameter", SPACE_3, TRUTH_3, ERRORS_3, faithful_3, cheap_3
+    ),
+}
+
+
+def evaluate(problem: MFProblem, level: str, params, rng, faithful_scatter: float) -> dict:
     model, scatter = (
-        (models.cheap, models.CHEAP_SCATTER)
+        (problem.cheap, models.CHEAP_SCATTER)
         if level == "smoke"
-        else (models.faithful, faithful_scatter)
+        else (problem.faithful, faithful_scatter)
     )
     return {
-        m: model(m, params) + scatter * e * float(rng.normal()) for m, e in models.ERRORS.items()
+        m: model(m, params) + scatter * e * float(rng.normal()) for m, e in problem.errors.items()
     }
 
 
-def case(method: str, seed: int, precision: float, faithful_scatter: float = 1.0) -> dict:
+def case(
+    method: str,
+    seed: int,
+    precision: float,
+    faithful_scatter: float = 1.0,
+    problem_name: str = "crossing",
+) -> dict:
     from orchestrator.calibrate.gsmc import GSMC
     from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
     from orchestrator.workflow.targets import Target
 
+    PROBLEM = MF_PROBLEMS[problem_name]
     targets = {m: Target(value=t, error=PROBLEM.errors[m]) for m, t in PROBLEM.targets.items()}
     common = {"batch": 2, "seed": seed, "confidence": 0.9, "precision": precision}
     if method == "gsmc_mf":
         cal = MultiFidelityGSMC(
-            PROBLEM.space, targets, levels=LEVELS, costs=COSTS, budget_cost=BUDGET, **common
+            PROBLEM.space,
+            targets,
+            levels=LEVELS,
+            costs=COSTS,
+            budget_cost=BUDGETS[problem_name],
+            **common,
         )
     else:
-        cal = GSMC(PROBLEM.space, targets, budget=BUDGET, **common)
+        cal = GSMC(PROBLEM.space, targets, budget=BUDGETS[problem_name], **common)
     rng = np.random.default_rng([seed, 23])
     start = time.perf_counter()
     while not cal.done:
@@ -79,7 +177,7 @@ def case(method: str, seed: int, precision: float, faithful_scatter: float = 1.0
             break
         levels = cal.asked_levels if method == "gsmc_mf" else ["faithful"] * len(asked)
         for params, level in zip(asked, levels, strict=True):
-            values = evaluate(level, params, rng, faithful_scatter)
+            values = evaluate(PROBLEM, level, params, rng, faithful_scatter)
             if method == "gsmc_mf":
                 cal.tell(params, values, level=level)
             else:
@@ -89,7 +187,7 @@ def case(method: str, seed: int, precision: float, faithful_scatter: float = 1.0
     cost = result.extra["cost"] if method == "gsmc_mf" else float(result.runs)
     trace = []
     for row in cal.history:
-        params = problems.from_unit(row["answer"], PROBLEM.space)
+        params = PROBLEM.from_unit(row["answer"])
         clean = PROBLEM.clean(params)
         trace.append(
             {
@@ -109,6 +207,7 @@ def case(method: str, seed: int, precision: float, faithful_scatter: float = 1.0
         }
     )
     return {
+        "problem": problem_name,
         "method": method,
         "seed": seed,
         "precision": precision,
@@ -117,8 +216,8 @@ def case(method: str, seed: int, precision: float, faithful_scatter: float = 1.0
         "runs_per_level": result.extra.get("runs_per_level", {"faithful": result.runs}),
         "rho": result.extra.get("rho"),
         "answer": answer,
-        "distance": problems.unit_distance(answer, problems.TRUTH, PROBLEM.space),
-        "truth_in_region": result.region.contains(problems.TRUTH),
+        "distance": PROBLEM.distance(answer),
+        "truth_in_region": result.region.contains(PROBLEM.truth),
         "probability": result.probability,
         "in_band": PROBLEM.inside(clean),
         "verdict": result.verdict,
@@ -142,14 +241,14 @@ def _cost_in_band(trace: list[dict]) -> float | None:
 
 def run_all(args, log: Path) -> list[dict]:
     done = [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
-    seen = {(c["method"], c["seed"], c["precision"], _scatter(c)) for c in done}
+    seen = {(c["method"], c["seed"], c["precision"], _scatter(c), _problem(c)) for c in done}
     jobs = [
-        (method, seed, precision, scatter)
+        (method, seed, precision, scatter, args.problem)
         for scatter in args.faithful_scatter
         for precision in args.precision
         for seed in args.seeds
         for method in METHODS
-        if (method, seed, precision, scatter) not in seen
+        if (method, seed, precision, scatter, args.problem) not in seen
     ]
     out = list(done)
     with (
@@ -171,6 +270,11 @@ def run_all(args, log: Path) -> list[dict]:
                 flush=True,
             )
     return out
+
+
+def _problem(case: dict) -> str:
+    """The problem of a case (crossing before the option existed)."""
+    return case.get("problem", "crossing")
 
 
 def _scatter(case: dict) -> float:
@@ -369,8 +473,9 @@ def chart(cases: list[dict], path: Path) -> None:
     )
     ax.legend()
     fig.suptitle(
-        "Multi-fidelity GSMC (smoke: 1/20 the cost, biased, scatter 1.5 bands) vs GSMC on "
-        f"the faithful deck alone; {len(cases)} cases (s: faithful scatter in bands)"
+        f"{_problem(cases[0])}: multi-fidelity GSMC (smoke: 1/20 the cost, biased, "
+        f"scatter 1.5 bands) vs GSMC on the faithful deck alone; {len(cases)} cases "
+        "(s: faithful scatter in bands)"
     )
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -382,12 +487,15 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", nargs="+", type=int, default=list(SEEDS))
     parser.add_argument("--precision", nargs="+", type=float, default=[0.25])
     parser.add_argument("--faithful-scatter", nargs="+", type=float, default=[1.0], help="in bands")
+    parser.add_argument("--problem", choices=sorted(MF_PROBLEMS), default="crossing")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--chart-only", action="store_true")
     parser.add_argument("--out", type=Path, default=HERE / "out")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    stem = args.out / "multifidelity"
+    stem = args.out / (
+        "multifidelity" if args.problem == "crossing" else f"multifidelity_{args.problem}"
+    )
     if args.chart_only:
         cases = json.loads(stem.with_suffix(".json").read_text())["cases"]
     else:
@@ -396,6 +504,7 @@ def main(argv=None) -> int:
             c
             for c in cases
             if c["precision"] in args.precision
+            and _problem(c) == args.problem
             and c["seed"] in args.seeds
             and _scatter(c) in args.faithful_scatter
         ]
