@@ -473,7 +473,7 @@ def chart(cases: list[dict], path: Path) -> None:
     )
     ax.legend()
     fig.suptitle(
-        f"{_problem(cases[0])}: multi-fidelity GSMC (smoke: 1/20 the cost, biased, "
+        f"{_problem(cases[0])}: multi-fidelity GSMC (smoke: 1/20 the cost, biased,\n"
         f"scatter 1.5 bands) vs GSMC on the faithful deck alone; {len(cases)} cases "
         "(s: faithful scatter in bands)"
     )
