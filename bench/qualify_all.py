@@ -74,7 +74,7 @@ GRADES = (
     Grade("bulk_density", "bulk_density_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
     Grade("confined_compression", "confined_compression_smoke.yaml", LOW_HIGH),
     Grade("discharge", "discharge_smoke.yaml"),
-    Grade("rotating_drum", "rotating_drum_smoke.yaml"),
+    Grade("rotating_drum", "rotating_drum_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
     Grade("penetration", "penetration_smoke.yaml"),
     Grade("cone", "cone_smoke.yaml"),
     Grade("shear_box", "shear_box_smoke.yaml"),
