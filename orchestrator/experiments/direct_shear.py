@@ -12,8 +12,15 @@ below the shear plane (so lid load lost to, or added by, the upper walls is coun
 really reaches the plane), both over
 the nominal area. The upper half's flange presses on and rubs against lower-half
 particles where the halves no longer overlap; that force bypasses the shear plane, so it
-is measured on its own mesh and taken off. The yield locus is the straight line through
-the peak shear stresses.
+is measured on its own mesh and taken off. The peak of each cell is the stress state
+(shear and normal stress at one displacement) of largest mobilised friction, the
+residual the mean state over the last third of the travel (measures/shear.py: the plane's
+normal stress grows during the shear, so a peak shear stress over the mean normal stress
+misreads the angle). The yield locus is the straight line through the peak states; for
+contacts without a cohesion model it passes through the origin (a free intercept
+through three noisy cells tripled the angle's seed scatter, measured), and
+``cohesion_pa`` is the intercept of the free line (the apparent cohesion, 0 within the
+scatter for a cohesionless bed).
 """
 
 from __future__ import annotations
@@ -47,8 +54,9 @@ UPPER_FILE = "upper.stl"
 #: Shortest consolidation before the settle check: the lids start a tenth of a radius
 #: above the bed and compress it by well under a millimetre at servo_speed.
 CONSOLIDATE_MIN_S = 0.05
-#: Window of the moving average under the peak, as a share of the shear travel.
-SMOOTHING_FRACTION = 0.05
+#: Window of the moving average under the peak, as a share of the shear travel (0.05,
+#: 0.1 and 0.2 gave the same seed scatter, measured; the wider one is less biased upward).
+SMOOTHING_FRACTION = 0.1
 #: Gap between the two halves, in particle radii (no particle fits through it).
 HALF_GAP_RADII = 0.2
 
@@ -95,7 +103,7 @@ def cell_layout(spec) -> dict[str, float]:
 class DirectShear(Experiment):
     kind = "direct_shear"
     chapter = "§1.5.6 Particle–Particle Sliding Friction, Table 1.2: direct shear tests"
-    version = 1
+    version = 2
     template = "direct_shear.in.j2"
     Geometry = DirectShearGeometry
     measures: ClassVar[dict[str, str]] = {
@@ -204,17 +212,20 @@ class DirectShear(Experiment):
             )
             for k in range(1, len(g.normal_stresses) + 1)
         ]
-        peak = yield_locus(
-            [t.normal_stress_pa for t in tests], [t.peak_shear_stress_pa for t in tests]
-        )
+        cohesionless = spec.contact.cohesion_model == "none"
+        sigma = [t.normal_stress_pa for t in tests]
+        peak_tau = [t.peak_shear_stress_pa for t in tests]
+        peak = yield_locus(sigma, peak_tau, through_origin=cohesionless)
         residual = yield_locus(
-            [t.normal_stress_pa for t in tests], [t.residual_shear_stress_pa for t in tests]
+            [t.residual_normal_stress_pa for t in tests],
+            [t.residual_shear_stress_pa for t in tests],
+            through_origin=cohesionless,
         )
         return {
             "internal_friction_angle_deg": peak.friction_angle_deg,
-            "cohesion_pa": peak.cohesion_pa,
-            "peak_shear_stress_pa": [t.peak_shear_stress_pa for t in tests],
-            "normal_stress_pa": [t.normal_stress_pa for t in tests],
+            "cohesion_pa": yield_locus(sigma, peak_tau).cohesion_pa,
+            "peak_shear_stress_pa": peak_tau,
+            "normal_stress_pa": sigma,
             "residual_shear_stress_pa": [t.residual_shear_stress_pa for t in tests],
             "residual_friction_angle_deg": residual.friction_angle_deg,
             "dilatancy_m": [t.dilatancy_m for t in tests],
