@@ -4,7 +4,8 @@ Three or more square cells stand side by side, one per normal stress, filled fro
 same insertion seed so their samples start alike. Each cell is a lower half (floor, four
 walls and a flange around its rim) and a fixed upper half (four walls and a flange at
 its bottom; the flanges keep particles in where the halves no longer overlap). After
-the fill settles, a lid (a servo mesh) consolidates each sample to its normal stress;
+the fill settles, whatever stands above the sample's height is struck off (STRIKE_MARGIN)
+and a lid (a servo mesh) consolidates each sample to its normal stress;
 then the lower halves move at a constant speed while the lids hold their load and are
 free to rise (dilatancy). Stresses are taken on the lower half: the shear stress is its
 horizontal force, the normal stress its vertical force less the weight of the particles
@@ -59,6 +60,12 @@ CONSOLIDATE_MIN_S = 0.05
 SMOOTHING_FRACTION = 0.1
 #: Gap between the two halves, in particle radii (no particle fits through it).
 HALF_GAP_RADII = 0.2
+#: The cells are poured with this many times the particles a BED_PACKING bed of the
+#: sample's height holds, and struck off at that height after they settle (as a lab levels
+#: its specimen): a narrow cell packs looser than BED_PACKING, and rougher particles
+#: looser still, so without the surplus the 8 d smoke cell stood 1.1x (sliding 0.2) to
+#: 1.3x (0.9) its height (measured) and the shear plane lay below its middle.
+STRIKE_MARGIN = 1.35
 
 
 class DirectShearGeometry(Geometry):
@@ -121,7 +128,7 @@ class DirectShear(Experiment):
         c = cell_layout(spec)
         r_max = spec.material.max_radius
         half = c["width"] / 2.0
-        solid = settled_solid(c["area"] * c["height"])
+        solid = settled_solid(c["area"] * c["height"] * STRIKE_MARGIN)
         particles = particles_for(solid, spec.material)
         fill_half = half - clearance(r_max)
         insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, (2.0 * fill_half) ** 2)
@@ -183,6 +190,7 @@ class DirectShear(Experiment):
             "insert_zhi": insert_zhi,
             "particles": particles,
             "fill_min_steps": steps(fill_time(insert_zhi), dt),
+            "strike_height": c["height"],
             "consolidate_min_steps": steps(CONSOLIDATE_MIN_S, dt),
             "velocity_bound": velocity_bound(top) + 1.0,
             "lid_clearance": 0.1 * r_max,

@@ -58,17 +58,31 @@ def test_the_normal_stress_at_the_shear_plane_follows_the_lid_load(boxes):
 
 
 def test_every_particle_stays_in_its_cell(boxes):
+    """Each cell keeps what the strike-off left of its pour (fewer particles than poured)
+    and loses none after it: every particle ends in a cell's band, above the floor."""
     spec = build_specs(load_workflow(SMOKE))[0]
     _, scene, _ = render_text(spec)
     cells = scene.variables["cells"]
     for entry in boxes.values():
         frame = read_dump(Path(entry["run_dir"]) / "final.dump")
-        assert len(frame) == len(cells) * scene.variables["particles"]
         y = frame.positions[:, 1]
-        for cell in cells:
-            inside = (y > cell["yband_lo"]) & (y < cell["yband_hi"])
-            assert inside.sum() == scene.variables["particles"]
+        counts = [((y > c["yband_lo"]) & (y < c["yband_hi"])).sum() for c in cells]
+        assert sum(counts) == len(frame)
+        for n in counts:
+            assert 0.5 * scene.variables["particles"] < n < scene.variables["particles"]
         assert frame.positions[:, 2].min() > 0
+
+
+def test_the_sample_is_struck_off_at_its_height_so_the_plane_halves_it(boxes):
+    """At the start of the shear each lid rests on a sample as tall as the geometry says
+    (to a particle diameter), twice the height of the shear plane."""
+    spec = build_specs(load_workflow(SMOKE))[0]
+    v = render_text(spec)[1].variables
+    for entry in boxes.values():
+        series = read_series(Path(entry["run_dir"]) / v["series_file"])
+        for cell in v["cells"]:
+            top = series[f"lid_{cell['index']}"][0]
+            assert abs(top - 2.0 * v["shear_plane"]) < 2.0 * spec.material.max_radius, top
 
 
 def translation(run_dir: Path, mesh: str) -> np.ndarray:
