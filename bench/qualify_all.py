@@ -5,7 +5,8 @@ meets and its verdict (OUT/grades.{md,json,png}).
 Each experiment qualifies in its own folder, so a rerun runs only what is missing
 (`--only` runs some; `--report-only` tables what the ledgers hold). The tests the gravel
 workflow (workflows/staged_gravel.yaml) uses and the direct shear run at its box's low and
-high friction corners; the direct measurements at the ends of their own parameter's
+high friction corners (the direct shear on its calibration-grade deck,
+workflows/direct_shear.yaml); the direct measurements at the ends of their own parameter's
 range (the measure is the parameter); the others at their workflow's values. The lifting
 cylinder and the draw-down were qualified by the commands in bench/README.md
 ("Qualification"); their rows are read from ``--prior`` qualify.json files when given.
@@ -79,7 +80,9 @@ GRADES = (
     Grade("cone", "cone_smoke.yaml"),
     Grade("shear_box", "shear_box_smoke.yaml"),
     Grade("funnel", "funnel_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
-    Grade("direct_shear", "direct_shear_smoke.yaml", LOW_HIGH, GRAVEL_BOX),
+    #: the calibration grade (its box is the gravel's already); bench/README.md has the
+    #: smoke deck's row as "before"
+    Grade("direct_shear", "direct_shear.yaml", LOW_HIGH),
 )
 
 

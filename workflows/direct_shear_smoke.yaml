@@ -1,11 +1,14 @@
-# Direct shear for CI: three cells 8 diameters wide and high (~600 particles each),
-# consolidated under 1, 2 and 3 kPa and sheared by 15 % of the width at 0.05 m/s.
-# Accepted warnings: width and height 8 d across (< 10). Three cells of ~600 particles keep
-# CI at seconds; at this size the friction angle scatters 36-50 deg between seeds (issue
-# 18), so this deck checks the physics of the test, not a calibration. Accepted too:
-# overlap_too_large (16.2 % of a radius under the 3 kPa lid at E = 5e6 Pa, measured): the
-# tests check the yield locus's shape, not its values, and a stiffness that clears 5 %
-# (overlap ~ E^(-2/3): 3.5 % at 5e7 Pa) costs 3.2x the steps of every CI run here.
+# Direct shear for CI: three cells 8 diameters wide and high (793 particles poured into
+# each, struck off at the height), consolidated under 1, 2 and 3 kPa and sheared by 15 % of
+# the width at 0.05 m/s.
+# Accepted warnings: width and height 8 d across (< 10). Three small cells keep CI at
+# seconds; this deck checks the physics of the test, not a calibration: its friction
+# angle scattered 0.9-2.9 deg between seeds (5 seeds a corner, before the strike-off),
+# and the angle of so narrow a cell is several degrees high (bench/README.md, "Grades of
+# every experiment"; the calibration grade is workflows/direct_shear.yaml). Accepted too:
+# overlap_too_large (7-30 % of a radius at E = 5e6 Pa, measured): the tests check the
+# yield locus's shape, not its values, and a stiffness that clears 5 % (~1e8 Pa) costs
+# 4.5x the steps of every CI run here.
 schema_version: 1
 name: direct-shear-smoke
 engine: {executable: liggghts, timeout_s: 600}
