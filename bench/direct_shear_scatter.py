@@ -167,27 +167,32 @@ def table(runs: list[dict]) -> tuple[str, list[dict]]:
 
 
 def plot(rows: list[dict], path: Path) -> Path:
-    """Seed std of the friction angle against particles a cell, one line per deck family
-    (Young's modulus) and corner, log-log, with the half-band line."""
+    """Seed std of both angles against particles a cell, log-log: one line per deck
+    family (the deck less its width) and corner, with the half-band line."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    families: dict[tuple, list[dict]] = {}
+    for r in rows:
+        family = r["deck"].split(", ", 1)[1].rsplit(", travel", 1)[0]
+        height = r["deck"].split(" d,")[0].split("x")[1]
+        families.setdefault((f"{height} d tall, {family}", r["corner"]), []).append(r)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     for ax, measure in zip(axes, ("phi", "residual"), strict=True):
-        for r in rows:
-            if not math.isfinite(r[f"{measure}_std"]):
-                continue
-            marker = "o" if r["corner"][0] < 0.5 else "s"
+        for (family, corner), rs in sorted(families.items()):
+            rs = sorted(rs, key=lambda r: r["per_cell"])
             ax.loglog(
-                r["per_cell"], r[f"{measure}_std"], marker, label=f"{r['deck']}, {r['corner']}"
+                [r["per_cell"] for r in rs],
+                [r[f"{measure}_std"] for r in rs],
+                "-o" if corner[0] < 0.5 else "--s",
+                label=f"{family}; sliding/rolling {corner[0]:g}/{corner[1]:g}",
             )
-        n = np.array([300, 4000])
-        ax.loglog(n, 0.75 * np.ones(2), "k--", lw=1, label="half the +-1.5 deg band")
+        ax.axhline(0.75, color="k", lw=1, ls=":", label="half the +-1.5 deg band")
         ax.set_xlabel("particles a cell (after the strike-off)")
         ax.set_title({"phi": "internal friction angle", "residual": "residual angle"}[measure])
-    axes[0].set_ylabel("seed std (deg)")
+    axes[0].set_ylabel("seed std, 5 seeds (deg)")
     axes[1].legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
