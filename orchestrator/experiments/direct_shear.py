@@ -69,9 +69,15 @@ STRIKE_MARGIN = 1.35
 
 
 class DirectShearGeometry(Geometry):
-    width_diameters: float = Field(12.0, ge=4.0, le=60.0, description="cell side / diameter")
+    #: Defaults: the calibration candidate's cell (workflows/direct_shear.yaml). A cell
+    #: much taller than a third of its width loads the plane through the fixed upper
+    #: walls (bench/README.md, "Grades of every experiment").
+    width_diameters: float = Field(14.0, ge=4.0, le=60.0, description="cell side / diameter")
     height_diameters: float = Field(
-        10.0, ge=4.0, le=60.0, description="settled sample height / diameter (half below the plane)"
+        6.0,
+        ge=4.0,
+        le=60.0,
+        description="sample height after the strike-off / diameter (half below the plane)",
     )
     normal_stresses: list[float] = Field(
         [1000.0, 2000.0, 3000.0], min_length=3, description="Pa, lid stress, one cell each"
