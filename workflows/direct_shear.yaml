@@ -8,8 +8,9 @@
 # sliding/rolling 0.2/0.05 and 0.9/0.5): internal friction angle 29.8 +- 0.66 and
 # 49.9 +- 1.24 deg (seed std; half a band is 0.75), residual 27.4 +- 1.07 and 47.1 +- 1.88,
 # 20 deg (13 bands) across the box. The larger error is the cell's width: the angle fell
-# 2.7-4 deg at each step 7 -> 10 -> 14 d, so this deck reads several degrees above a wide
-# lab box; use it for trends and ranking, not for absolute angles. ~2.6e8 particle-steps
+# 2.7-4 deg at each step 7 -> 10 -> 14 d and 1.6 +- 0.9 more at 20 d (high corner), so
+# this deck reads several degrees above a wide lab box (about +-3.5-5 deg met); use it
+# for trends and ranking, not for absolute angles. ~2.6e8 particle-steps
 # (~190 s on a shared core) a run. Stiffness and time-step rungs not measured at 14 d.
 #
 # What each choice buys against direct_shear_smoke.yaml (three 8 d x 8 d cells, E 5e6):
