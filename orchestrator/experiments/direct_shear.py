@@ -4,7 +4,8 @@ Three or more square cells stand side by side, one per normal stress, filled fro
 same insertion seed so their samples start alike. Each cell is a lower half (floor, four
 walls and a flange around its rim) and a fixed upper half (four walls and a flange at
 its bottom; the flanges keep particles in where the halves no longer overlap). After
-the fill settles, a lid (a servo mesh) consolidates each sample to its normal stress;
+the fill settles, whatever stands above the sample's height is struck off (STRIKE_MARGIN)
+and a lid (a servo mesh) consolidates each sample to its normal stress;
 then the lower halves move at a constant speed while the lids hold their load and are
 free to rise (dilatancy). Stresses are taken on the lower half: the shear stress is its
 horizontal force, the normal stress its vertical force less the weight of the particles
@@ -12,8 +13,15 @@ below the shear plane (so lid load lost to, or added by, the upper walls is coun
 really reaches the plane), both over
 the nominal area. The upper half's flange presses on and rubs against lower-half
 particles where the halves no longer overlap; that force bypasses the shear plane, so it
-is measured on its own mesh and taken off. The yield locus is the straight line through
-the peak shear stresses.
+is measured on its own mesh and taken off. The peak of each cell is the stress state
+(shear and normal stress at one displacement) of largest mobilised friction, the
+residual the mean state over the last third of the travel (measures/shear.py: the plane's
+normal stress grows during the shear, so a peak shear stress over the mean normal stress
+misreads the angle). The yield locus is the straight line through the peak states; for
+contacts without a cohesion model it passes through the origin (a free intercept
+through three noisy cells tripled the angle's seed scatter, measured), and
+``cohesion_pa`` is the intercept of the free line (the apparent cohesion, 0 within the
+scatter for a cohesionless bed).
 """
 
 from __future__ import annotations
@@ -47,16 +55,29 @@ UPPER_FILE = "upper.stl"
 #: Shortest consolidation before the settle check: the lids start a tenth of a radius
 #: above the bed and compress it by well under a millimetre at servo_speed.
 CONSOLIDATE_MIN_S = 0.05
-#: Window of the moving average under the peak, as a share of the shear travel.
-SMOOTHING_FRACTION = 0.05
+#: Window of the moving average under the peak, as a share of the shear travel (0.05,
+#: 0.1 and 0.2 gave the same seed scatter, measured; the wider one is less biased upward).
+SMOOTHING_FRACTION = 0.1
 #: Gap between the two halves, in particle radii (no particle fits through it).
 HALF_GAP_RADII = 0.2
+#: The cells are poured with this many times the particles a BED_PACKING bed of the
+#: sample's height holds, and struck off at that height after they settle (as a lab levels
+#: its specimen): a narrow cell packs looser than BED_PACKING, and rougher particles
+#: looser still, so without the surplus the 8 d smoke cell stood 1.1x (sliding 0.2) to
+#: 1.3x (0.9) its height (measured) and the shear plane lay below its middle.
+STRIKE_MARGIN = 1.35
 
 
 class DirectShearGeometry(Geometry):
-    width_diameters: float = Field(12.0, ge=4.0, le=60.0, description="cell side / diameter")
+    #: Defaults: the calibration candidate's cell (workflows/direct_shear.yaml). A cell
+    #: much taller than a third of its width loads the plane through the fixed upper
+    #: walls (bench/README.md, "Grades of every experiment").
+    width_diameters: float = Field(14.0, ge=4.0, le=60.0, description="cell side / diameter")
     height_diameters: float = Field(
-        10.0, ge=4.0, le=60.0, description="settled sample height / diameter (half below the plane)"
+        6.0,
+        ge=4.0,
+        le=60.0,
+        description="sample height after the strike-off / diameter (half below the plane)",
     )
     normal_stresses: list[float] = Field(
         [1000.0, 2000.0, 3000.0], min_length=3, description="Pa, lid stress, one cell each"
@@ -95,7 +116,7 @@ def cell_layout(spec) -> dict[str, float]:
 class DirectShear(Experiment):
     kind = "direct_shear"
     chapter = "§1.5.6 Particle–Particle Sliding Friction, Table 1.2: direct shear tests"
-    version = 1
+    version = 2
     template = "direct_shear.in.j2"
     Geometry = DirectShearGeometry
     measures: ClassVar[dict[str, str]] = {
@@ -113,7 +134,7 @@ class DirectShear(Experiment):
         c = cell_layout(spec)
         r_max = spec.material.max_radius
         half = c["width"] / 2.0
-        solid = settled_solid(c["area"] * c["height"])
+        solid = settled_solid(c["area"] * c["height"] * STRIKE_MARGIN)
         particles = particles_for(solid, spec.material)
         fill_half = half - clearance(r_max)
         insert_zlo, insert_zhi = insertion_region(0.0, r_max, solid, (2.0 * fill_half) ** 2)
@@ -175,6 +196,7 @@ class DirectShear(Experiment):
             "insert_zhi": insert_zhi,
             "particles": particles,
             "fill_min_steps": steps(fill_time(insert_zhi), dt),
+            "strike_height": c["height"],
             "consolidate_min_steps": steps(CONSOLIDATE_MIN_S, dt),
             "velocity_bound": velocity_bound(top) + 1.0,
             "lid_clearance": 0.1 * r_max,
@@ -204,17 +226,20 @@ class DirectShear(Experiment):
             )
             for k in range(1, len(g.normal_stresses) + 1)
         ]
-        peak = yield_locus(
-            [t.normal_stress_pa for t in tests], [t.peak_shear_stress_pa for t in tests]
-        )
+        cohesionless = spec.contact.cohesion_model == "none"
+        sigma = [t.normal_stress_pa for t in tests]
+        peak_tau = [t.peak_shear_stress_pa for t in tests]
+        peak = yield_locus(sigma, peak_tau, through_origin=cohesionless)
         residual = yield_locus(
-            [t.normal_stress_pa for t in tests], [t.residual_shear_stress_pa for t in tests]
+            [t.residual_normal_stress_pa for t in tests],
+            [t.residual_shear_stress_pa for t in tests],
+            through_origin=cohesionless,
         )
         return {
             "internal_friction_angle_deg": peak.friction_angle_deg,
-            "cohesion_pa": peak.cohesion_pa,
-            "peak_shear_stress_pa": [t.peak_shear_stress_pa for t in tests],
-            "normal_stress_pa": [t.normal_stress_pa for t in tests],
+            "cohesion_pa": yield_locus(sigma, peak_tau).cohesion_pa,
+            "peak_shear_stress_pa": peak_tau,
+            "normal_stress_pa": sigma,
             "residual_shear_stress_pa": [t.residual_shear_stress_pa for t in tests],
             "residual_friction_angle_deg": residual.friction_angle_deg,
             "dilatancy_m": [t.dilatancy_m for t in tests],
