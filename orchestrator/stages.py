@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import logging
-import statistics
 import threading
 import time
 from dataclasses import asdict, dataclass, field
@@ -23,6 +22,7 @@ from orchestrator.calibrate.density import calibrate_density
 from orchestrator.calibrate.loop import calibrate
 from orchestrator.calibrate.objective import compare
 from orchestrator.errors import ConfigError
+from orchestrator.fidelity.judge import SeedValues, Spread
 from orchestrator.layout import STAGE_FILE, STAGES_DIR, STAGES_SUMMARY, WORKFLOW_COPY
 from orchestrator.report.calibration_plots import calibration_figures
 from orchestrator.run.runspec import content_id
@@ -205,19 +205,6 @@ def _measure(sub: Workflow, stage_dir: Path, options, repeats: int = 1) -> dict[
     return rows
 
 
-def _seed_mean(runs: list[dict]) -> tuple[dict[str, float], dict[str, float]]:
-    """Mean and seed standard deviation (0 for one run) of each numeric measure."""
-    numeric = [
-        m
-        for m, v in runs[0]["measures"].items()
-        if isinstance(v, int | float) and not isinstance(v, bool)
-    ]
-    values = {m: [float(r["measures"][m]) for r in runs if m in r["measures"]] for m in numeric}
-    mean = {m: statistics.fmean(v) for m, v in values.items()}
-    spread = {m: statistics.stdev(v) if len(v) > 1 else 0.0 for m, v in values.items()}
-    return mean, spread
-
-
 def _judge(sub: Workflow, rows: dict[str, list[dict]]) -> tuple[dict, bool]:
     """Each targeted measure's seed mean against its band. A failed run is listed with its
     kind and reason; the others are judged without it. No complete run: not inside."""
@@ -234,9 +221,15 @@ def _judge(sub: Workflow, rows: dict[str, list[dict]]) -> tuple[dict, bool]:
             }
             all_inside = False
             continue
-        mean, spread = _seed_mean(complete)
+        values = SeedValues.of(complete, complete[0]["measures"]).measures
+        spread = {m: Spread.of(v) for m, v in values.items() if v}
+        mean = {m: s.mean for m, s in spread.items()}
         comparisons = {
-            c.measure: {**c.to_json(), "runs": len(complete), "seed_std": spread[c.measure]}
+            c.measure: {
+                **c.to_json(),
+                "runs": len(complete),
+                "seed_std": spread[c.measure].std if len(values[c.measure]) > 1 else None,
+            }
             for c in compare(mean, config.targets)
         }
         all_inside &= all(c["within"] for c in comparisons.values())
