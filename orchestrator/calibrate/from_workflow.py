@@ -5,6 +5,8 @@ multi-fidelity calibration each rung's workflow. Nothing runs here; ``loop`` dri
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Mapping
+from typing import Any
 
 from orchestrator.calibrate.base import Calibrator
 from orchestrator.calibrate.factorial import Factorial
@@ -138,3 +140,28 @@ def measures_cost(calibrator: Calibrator, workflow: Workflow) -> bool:
     calibration where some rung gives no cost."""
     cfg = workflow.calibration
     return isinstance(calibrator, MultiFidelityGSMC) and any(f.cost is None for f in cfg.fidelities)
+
+
+def told_calibrator(
+    workflow: Workflow, told: Iterable[Mapping[str, Any]], loop_state: Mapping[str, Any]
+) -> Calibrator:
+    """The workflow's calibrator told runs as a saved result or an ask/tell state file
+    records them (parameters, measures, failed, and a rung's level and cost), in order,
+    then given its loop state (``Calibrator.restore_loop_state``)."""
+    calibrator = make_calibrator(workflow)
+    if isinstance(calibrator, Factorial):
+        calibrator.ask()
+    for run in told:
+        calibrator.tell(
+            run["parameters"], run.get("measures"), failed=run.get("failed"), **tell_at(run)
+        )
+    calibrator.restore_loop_state(loop_state)
+    return calibrator
+
+
+def tell_at(run: Mapping[str, Any]) -> dict[str, Any]:
+    """The level and cost of a told run, as ``tell`` takes them (none without a level)."""
+    at = {"level": run["level"]} if run.get("level") is not None else {}
+    if run.get("cost") is not None:
+        at["cost"] = run["cost"]
+    return at

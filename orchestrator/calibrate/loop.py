@@ -29,6 +29,7 @@ from orchestrator.calibrate.from_workflow import (
     make_calibrator,
     measure_keys,
     measures_cost,
+    told_calibrator,
 )
 from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
 from orchestrator.errors import ConfigError, ReadError
@@ -325,15 +326,10 @@ def _told_saved(workflow: Workflow, saved: dict[str, Any]) -> Calibrator:
     """A calibrator told every run the saved result recorded, in its order, with its
     rounds and, unless it was stopped, why it stopped. A multi-fidelity run's measured
     cost is not saved, so a rung without a given cost counts as 1 here."""
-    calibrator = make_calibrator(workflow)
-    for told in saved["observations"]:
-        level = {"level": told["level"]} if told.get("level") is not None else {}
-        calibrator.tell(told["parameters"], told["measures"], failed=told["failed"], **level)
     state = {"history": saved.get("history", [])}
     if not saved.get("stopped", False):
         state["stop_reason"] = saved.get("stop_reason")
-    calibrator.restore_loop_state(state)
-    return calibrator
+    return told_calibrator(workflow, saved["observations"], state)
 
 
 def _save_workflow(workflow: Workflow, out_dir: Path) -> None:

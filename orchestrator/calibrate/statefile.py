@@ -15,32 +15,16 @@ from pathlib import Path
 
 from orchestrator.calibrate.base import Calibrator, Result
 from orchestrator.calibrate.factorial import Factorial
-from orchestrator.calibrate.from_workflow import make_calibrator
+from orchestrator.calibrate.from_workflow import tell_at, told_calibrator
 from orchestrator.calibrate.gsmc_mf import MultiFidelityGSMC
 from orchestrator.errors import ConfigError
 from orchestrator.workflow.load import load_workflow
 
 
 def _state_calibrator(source, overrides, state: Path) -> tuple[Calibrator, dict]:
-    workflow = load_workflow(source, overrides)
-    calibrator = make_calibrator(workflow)
     data = json.loads(state.read_text()) if state.exists() else {"observations": []}
-    if isinstance(calibrator, Factorial):
-        calibrator.ask()
-    for obs in data["observations"]:
-        calibrator.tell(
-            obs["parameters"], obs.get("measures"), failed=obs.get("failed"), **_at(obs)
-        )
-    calibrator.restore_loop_state(data.get("loop", {}))
-    return calibrator, data
-
-
-def _at(told: dict) -> dict:
-    """The level and cost of a told run, as ``tell`` takes them (none without a level)."""
-    at = {"level": told["level"]} if told.get("level") is not None else {}
-    if told.get("cost") is not None:
-        at["cost"] = told["cost"]
-    return at
+    workflow = load_workflow(source, overrides)
+    return told_calibrator(workflow, data["observations"], data.get("loop", {})), data
 
 
 def ask_batch(source, overrides, state: Path, n: int | None = None) -> list[dict[str, float]]:
@@ -88,7 +72,7 @@ def tell_batch(
                 field="level",
             )
         told |= {"level": level, "cost": cost}
-    calibrator.tell(params, measures, failed=failed, **_at(told))
+    calibrator.tell(params, measures, failed=failed, **tell_at(told))
     data["observations"].append(told)
     state.write_text(json.dumps(data, indent=2))
     return len(data["observations"])
