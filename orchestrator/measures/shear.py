@@ -73,9 +73,15 @@ def shear_test(
     s_smooth, tau_smooth, sigma_smooth = (_moving_mean(a, window) for a in (s, tau, sigma))
     loaded = s_smooth >= s[0] + START_FRACTION * travel
     if not loaded.any():
-        raise MeasureError("the smoothing window is longer than the loaded travel")
+        raise MeasureError(
+            f"the smoothing window ({window} samples) is longer than the loaded travel "
+            f"({1 - START_FRACTION:.0%} of {travel:g} m)"
+        )
     if (sigma_smooth[loaded] <= 0).any():
-        raise MeasureError("the normal stress at the shear plane is not positive")
+        raise MeasureError(
+            f"the normal stress at the shear plane falls to {sigma_smooth[loaded].min():g} Pa "
+            "during the shear; it must stay positive (did the lid lose the sample?)"
+        )
     mobilised = np.where(loaded, tau_smooth / np.where(loaded, sigma_smooth, 1.0), -np.inf)
     k = int(np.argmax(mobilised))
     residual = s >= s[-1] - RESIDUAL_FRACTION * travel
@@ -109,7 +115,10 @@ def yield_locus(
         )
     if through_origin:
         if (sigma <= 0).any():
-            raise MeasureError("the normal stresses of a yield locus must be positive")
+            raise MeasureError(
+                f"the normal stresses of a yield locus through the origin must be positive, "
+                f"got {sigma.min():g} Pa"
+            )
         slope, intercept = float(sigma @ tau / (sigma @ sigma)), 0.0
     else:
         if np.ptp(sigma) <= 0:

@@ -124,3 +124,10 @@ def test_a_locus_through_the_origin_needs_positive_normal_stresses():
     with pytest.raises(MeasureError, match="positive"):
         yield_locus([0.0, 1000.0], [0.0, 700.0], through_origin=True)
     assert_allclose(yield_locus([1000.0], [700.0], through_origin=True).cohesion_pa, 0.0)
+
+
+def test_a_plane_that_loses_its_normal_stress_is_refused_with_the_value():
+    """A lid that lost its sample leaves the plane unloaded: tau / sigma has no meaning."""
+    curve = rising_load_curve(30.0, 1000.0, -500.0)
+    with pytest.raises(MeasureError, match=r"falls to -\d+(\.\d+)? Pa"):
+        measure(curve, smoothing=1e-5)
