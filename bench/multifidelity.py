@@ -222,13 +222,13 @@ def case(
         "in_band": PROBLEM.inside(clean),
         "verdict": result.verdict,
         "stop": result.stop_reason,
-        "cost_in_band": _cost_in_band(trace),
+        "cost_in_band": cost_in_band(trace),
         "trace": trace,
         "wall_s": time.perf_counter() - start,
     }
 
 
-def _cost_in_band(trace: list[dict]) -> float | None:
+def cost_in_band(trace: list[dict]) -> float | None:
     """The cost from which the current answer is, and stays, inside the bands."""
     since = None
     for row in trace:
