@@ -106,6 +106,7 @@ class MultiFidelityGSMC(GSMC):
         self._costs = costs
         self._measured: dict[int, list[float]] = {}
         self.observation_levels: list[int] = []
+        self.observation_costs: list[float | None] = []
         self.asked_levels: list[str] = []
         dim = self.space.dim
         top = faithful_initial or max(dim + 1, initial_size(dim) // 2)
@@ -154,6 +155,7 @@ class MultiFidelityGSMC(GSMC):
             self._measured.setdefault(k, []).append(float(cost))
         Calibrator.tell(self, params, measures, failed=failed)
         self.observation_levels.append(k)
+        self.observation_costs.append(None if cost is None else float(cost))
         x = self.space.to_unit([self.observations[-1].params])[0]
         for entry in self._pending:
             if entry[3] == k and entry[2] > 0 and np.allclose(entry[0], x, rtol=0, atol=1e-9):

@@ -324,8 +324,8 @@ def _saved_result(out_dir: Path) -> dict[str, Any]:
 
 def _told_saved(workflow: Workflow, saved: dict[str, Any]) -> Calibrator:
     """A calibrator told every run the saved result recorded, in its order, with its
-    rounds and, unless it was stopped, why it stopped. A multi-fidelity run's measured
-    cost is not saved, so a rung without a given cost counts as 1 here."""
+    rounds and, unless it was stopped, why it stopped (a multi-fidelity run with the
+    level and measured cost it was told)."""
     state = {"history": saved.get("history", [])}
     if not saved.get("stopped", False):
         state["stop_reason"] = saved.get("stop_reason")
@@ -372,8 +372,14 @@ def _report(calibrator, workflow, out_dir, start, stopped, figures) -> Calibrati
     return calibration
 
 
-def _levels_told(calibrator: Calibrator) -> list[dict[str, str]]:
-    """``{"level": name}`` of each observation of a multi-fidelity calibrator, else {}."""
+def _levels_told(calibrator: Calibrator) -> list[dict[str, Any]]:
+    """``{"level": name, "cost": measured}`` of each observation of a multi-fidelity
+    calibrator (no cost when none was told), else {}."""
     if isinstance(calibrator, MultiFidelityGSMC):
-        return [{"level": calibrator.levels[k]} for k in calibrator.observation_levels]
+        return [
+            {"level": calibrator.levels[k], **({} if cost is None else {"cost": cost})}
+            for k, cost in zip(
+                calibrator.observation_levels, calibrator.observation_costs, strict=True
+            )
+        ]
     return [{} for _ in calibrator.observations]

@@ -45,6 +45,8 @@ def test_each_rung_runs_its_own_decks_tells_its_level_and_measures_its_cost(tmp_
     saved = json.loads((out / "calibration" / "calibration.json").read_text())
     told = [o["level"] for o in saved["observations"]]
     assert told.count("smoke") == runs["smoke"] and told.count("faithful") == runs["faithful"]
+    # each run's measured cost is saved, so a calibrator rebuilt from the result costs alike
+    assert {o["cost"] for o in saved["observations"]} == {5000 * 363.0}
 
 
 def test_fidelities_need_gsmc_and_two_distinct_rungs(tmp_path):
@@ -72,7 +74,7 @@ def test_a_calibration_lists_the_warnings_its_runs_raised_counted(tmp_path):
     warned = calibration.to_json()["warnings"]
     runs = calibration.result.runs
     assert warned["particles_across"]["runs"] == runs > 0
-    assert f"warning: particles_across in {runs} of {runs} runs" in shown(calibration, "text")
+    assert f"warning: particles_across in {runs} engine runs" in shown(calibration, "text")
 
 
 def test_calibration_initial_sizes_the_cheapest_rungs_start(tmp_path):
