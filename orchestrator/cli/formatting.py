@@ -207,7 +207,7 @@ def calibration(result: Calibration, fmt: str) -> str:
     if data["advice"]:
         lines.append(f"advice: {data['advice']}")
     for kind, w in data.get("warnings", {}).items():
-        lines.append(f"warning: {kind} in {w['runs']} of {data['runs']} runs ({w['meaning']})")
+        lines.append(f"warning: {kind} in {w['runs']} engine runs ({w['meaning']})")
     lines.append(f"report: {result.out_dir / CALIBRATION_DIR}")
     return "\n".join(lines) + "\n"
 
