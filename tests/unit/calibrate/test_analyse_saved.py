@@ -11,6 +11,18 @@ from orchestrator.calibrate import acquire
 from tests.sweep_workflow import calibration_workflow
 
 
+def replay_elsewhere(monkeypatch):
+    """Make the acquisition propose other points than it did, as a code change would."""
+    proposed = acquire.propose
+
+    def elsewhere(*args, **kwargs):
+        proposal = proposed(*args, **kwargs)
+        proposal.points = np.clip(proposal.points + 0.137, 0.0, 1.0)
+        return proposal
+
+    monkeypatch.setattr(acquire, "propose", elsewhere)
+
+
 def test_an_analysis_whose_replay_diverges_keeps_the_recorded_runs(tmp_path, monkeypatch):
     from orchestrator import api
     from tests.fake_engine import fake_engine
@@ -21,14 +33,7 @@ def test_an_analysis_whose_replay_diverges_keeps_the_recorded_runs(tmp_path, mon
     calibration = api.calibrate(calibration_workflow(tmp_path, engine, gsmc), out=out, workers=2)
     ran = calibration.result.runs
     assert ran > 4  # it asked beyond its start, so a changed acquisition replays differently
-    proposed = acquire.propose
-
-    def elsewhere(*args, **kwargs):
-        proposal = proposed(*args, **kwargs)
-        proposal.points = np.clip(proposal.points + 0.137, 0.0, 1.0)
-        return proposal
-
-    monkeypatch.setattr(acquire, "propose", elsewhere)
+    replay_elsewhere(monkeypatch)
     analysed = api.analyse(out)
     assert analysed.result.runs == ran
     assert analysed.result.parameters == calibration.result.parameters
@@ -52,14 +57,7 @@ def test_a_multi_fidelity_analysis_from_the_saved_runs_keeps_their_measured_cost
     gsmc = {"method": "gsmc", "initial": 4, "budget_cost": 10, "batch": 2, "fidelities": RUNGS}
     calibration = api.calibrate(calibration_workflow(tmp_path, engine, gsmc), out=out, workers=2)
     assert calibration.result.runs > sum(calibration.calibrator.initial_sizes)
-    proposed = acquire.propose
-
-    def elsewhere(*args, **kwargs):
-        proposal = proposed(*args, **kwargs)
-        proposal.points = np.clip(proposal.points + 0.137, 0.0, 1.0)
-        return proposal
-
-    monkeypatch.setattr(acquire, "propose", elsewhere)
+    replay_elsewhere(monkeypatch)
     analysed = api.analyse(out)
     assert analysed.result.runs == calibration.result.runs
     measured = calibration.result.extra["cost_per_run"]
