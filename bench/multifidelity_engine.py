@@ -259,6 +259,29 @@ def table(rows: list[dict]) -> str:
     return tables.markdown(heads, body)
 
 
+def verdict_lines(rows: list[dict]) -> list[str]:
+    """Per method: median cost, answers in band on their reruns, and the ratio asked for."""
+    lines, cost = [], {}
+    for method in METHODS:
+        mine = [r for r in rows if r["method"] == method]
+        if not mine:
+            continue
+        cost[method] = statistics.median(r["cost"] for r in mine)
+        entered = [r["cost_in_band"] for r in mine if r["cost_in_band"] is not None]
+        lines.append(
+            f"{method}: {len(mine)} seeds, median cost {cost[method]:.1f} faithful sets, "
+            f"reruns in band {sum(r['rerun_in_band'] for r in mine)}/{len(mine)}, verdicts "
+            f"{', '.join(sorted({r['verdict'] for r in mine}))}, median cost from which the "
+            f"answer stays in band (pooled surface) "
+            + (f"{statistics.median(entered):.1f}" if entered else "-")
+        )
+    if len(cost) == 2:
+        lines.append(
+            f"single / MF median cost = {cost['gsmc'] / cost['gsmc_mf']:.2f}x (goal >= 3x)"
+        )
+    return lines
+
+
 def chart(rows: list[dict], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 4.5))
     colors = {"gsmc_mf": "tab:blue", "gsmc": "tab:gray"}
@@ -266,7 +289,7 @@ def chart(rows: list[dict], path: Path) -> None:
         cost = [t["cost"] for t in r["trace"]]
         error = [t["error"] for t in r["trace"]]
         label = f"{r['method']} seed {r['seed']}"
-        style = "-" if r["seed"] % 2 == 0 else "--"
+        style = ("-", "--", ":", "-.")[r["seed"] % 4]
         ax.plot(cost, error, style, color=colors[r["method"]], label=label)
         ax.plot(cost[-1], r["rerun_error"], "o", color=colors[r["method"]])
     ax.axhline(1.0, color="k", lw=0.6)
@@ -303,7 +326,7 @@ def main(argv=None) -> int:
     if not cases:
         raise SystemExit(f"no finished case under {OUT}")
     rows, extra = summarise(cases)
-    text = table(rows)
+    text = table(rows) + "\n\n" + "\n".join(verdict_lines(rows))
     print(text)
     (OUT / "table.md").write_text(text + "\n")
     (OUT / "results.json").write_text(json.dumps({"cases": rows, **extra}, indent=1))
