@@ -8,7 +8,7 @@ half-deep slab and a 300-sphere cylinder. Per calibrator seed, ``MultiFidelityGS
 the same budget in faithful-run equivalents. Each answer is then rerun on the faithful
 decks at RERUN_SEEDS, which no calibration run uses, and judged by its seed means.
 
-    .venv/bin/python bench/multifidelity_engine.py run --seeds 0 1    # ~75 min on 2 cores
+    .venv/bin/python bench/multifidelity_engine.py run --seeds 0 1 2  # ~40 min a seed, 2 cores
     .venv/bin/python bench/multifidelity_engine.py table              # no engine
 
 Engine work is the particle-steps of every run (read from its engine log), so a loaded
