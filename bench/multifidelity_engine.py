@@ -10,6 +10,7 @@ decks at RERUN_SEEDS, which no calibration run uses, and judged by its seed mean
 
     .venv/bin/python bench/multifidelity_engine.py run --seeds 0 1 2  # ~40 min a seed, 2 cores
     .venv/bin/python bench/multifidelity_engine.py table              # no engine
+    .venv/bin/python bench/multifidelity_engine.py seeds              # seeds 1-3 at the answers
 
 Engine work is the particle-steps of every run (read from its engine log), so a loaded
 machine changes the wall time, not the comparison. Each round's answer is also scored
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -306,6 +308,50 @@ def chart(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+#: Engine seeds of the seed check: the calibrations' own (1) and two more.
+CHECK_SEEDS = 3
+
+
+def seed_check(cases: list[dict], workers: int) -> list[str]:
+    """Whether the calibrations' engine seed reads apart from others where they answered:
+    the faithful decks at every answer on seeds 1..CHECK_SEEDS, each seed's mean
+    deviation from the answer's 5-seed rerun, over the answers, in band half-widths
+    (with its standard error). A seed whose effect is shared across nearby sets reads
+    off zero; independent draws read zero within their error."""
+    base = load_workflow(WORKFLOW, SINGLE)
+    targets = cases[0]["calibration"]["targets"]
+    points = [c["calibration"]["parameters"] for c in cases]
+    report = run_sweep(
+        base, out=OUT / "seed_check", points=points, repeats=CHECK_SEEDS, workers=workers
+    )
+    deviations: dict[tuple[int, str], list[float]] = {}
+    for case, point in zip(cases, points, strict=True):
+        for row in report.rows:
+            if row["status"] != "complete" or any(
+                abs(row["parameters"][k] - v) > 1e-12 for k, v in point.items()
+            ):
+                continue
+            for name, target in targets.items():
+                label, measure = rerun_key(name).split(".", 1)
+                if row["label"] != label:
+                    continue
+                value = float(row["measures"][measure])
+                if not math.isfinite(value):
+                    continue
+                rerun = statistics.fmean(case["rerun"][rerun_key(name)])
+                deviations.setdefault((row["seed"], name), []).append(
+                    (value - rerun) / target["error"]
+                )
+    lines = []
+    for (seed, name), values in sorted(deviations.items()):
+        se = statistics.stdev(values) / len(values) ** 0.5 if len(values) > 1 else math.nan
+        lines.append(
+            f"seed {seed} {name}: mean deviation from the reruns {statistics.fmean(values):+.2f}"
+            f" +- {se:.2f} bands over {len(values)} answers"
+        )
+    return lines
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -313,6 +359,8 @@ def main(argv=None) -> int:
     run.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     run.add_argument("--workers", type=int, default=2)
     sub.add_parser("table", help="tabulate and chart the finished cases (no engine)")
+    check = sub.add_parser("seeds", help="the calibrations' seed against others at the answers")
+    check.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     if args.command == "run":
         for seed in args.seeds:
@@ -325,6 +373,11 @@ def main(argv=None) -> int:
     cases = [c for s in range(10) for m in METHODS if (c := load_case(m, s)) is not None]
     if not cases:
         raise SystemExit(f"no finished case under {OUT}")
+    if args.command == "seeds":
+        text = "\n".join(seed_check(cases, args.workers))
+        print(text)
+        (OUT / "seed_check.md").write_text(text + "\n")
+        return 0
     rows, extra = summarise(cases)
     text = table(rows) + "\n\n" + "\n".join(verdict_lines(rows))
     print(text)
