@@ -6,7 +6,8 @@ half-deep slab and a 300-sphere cylinder. Per calibrator seed, ``MultiFidelityGS
 (both rungs) and ``GSMC`` (the faithful rung alone, the same file without
 ``calibration.fidelities``) run one after the other, their order alternating by seed, to
 the same budget in faithful-run equivalents. Each answer is then rerun on the faithful
-decks at RERUN_SEEDS, which no calibration run uses, and judged by its seed means.
+decks on RERUNS seeds from RERUN_SEED, which no calibration run uses, and judged by
+its seed means.
 
     .venv/bin/python bench/multifidelity_engine.py run --seeds 0 1 2  # ~40 min a seed, 2 cores
     .venv/bin/python bench/multifidelity_engine.py table              # no engine
@@ -16,7 +17,8 @@ Engine work is the particle-steps of every run (read from its engine log), so a 
 machine changes the wall time, not the comparison. Each round's answer is also scored
 against the pooled faithful surface (every faithful run of every calibration and rerun),
 which gives the chart of answer error against engine work. Writes
-bench/out/multifidelity_engine/{table.md,results.json,multifidelity_engine.png}.
+bench/out/multifidelity_engine/{table.md,results.json,multifidelity_engine.png}
+(``seeds``: seed_check.md).
 """
 
 from __future__ import annotations
