@@ -104,7 +104,6 @@ class MultiFidelityGSMC(GSMC):
         self.confirm = confirm
         self.restarts = restarts
         self._costs = costs
-        self._measured: dict[int, list[float]] = {}
         self.observation_levels: list[int] = []
         self.observation_costs: list[float | None] = []
         self.asked_levels: list[str] = []
@@ -118,7 +117,11 @@ class MultiFidelityGSMC(GSMC):
     # --- costs ---------------------------------------------------------------------------
     def cost_per_run(self, level: int) -> float:
         """The level's cost per run: the mean measured, else the one given."""
-        measured = self._measured.get(level)
+        measured = [
+            c
+            for c, k in zip(self.observation_costs, self.observation_levels, strict=True)
+            if k == level and c is not None
+        ]
         return float(np.mean(measured)) if measured else self._costs[level]
 
     def relative_costs(self) -> list[float]:
@@ -149,10 +152,8 @@ class MultiFidelityGSMC(GSMC):
         """Record one run at ``level`` (a name of ``levels``; required). ``cost``: the
         run's measured cost, in the unit of ``costs``."""
         k = self.level_index(level)
-        if cost is not None:
-            if not (math.isfinite(float(cost)) and float(cost) > 0):
-                raise ConfigError(f"tell: cost={cost!r} must be a positive number", field="cost")
-            self._measured.setdefault(k, []).append(float(cost))
+        if cost is not None and not (math.isfinite(float(cost)) and float(cost) > 0):
+            raise ConfigError(f"tell: cost={cost!r} must be a positive number", field="cost")
         Calibrator.tell(self, params, measures, failed=failed)
         self.observation_levels.append(k)
         self.observation_costs.append(None if cost is None else float(cost))
