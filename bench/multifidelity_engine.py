@@ -24,6 +24,7 @@ bench/out/multifidelity_engine/{table.md,results.json,multifidelity_engine.png}
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import statistics
@@ -37,12 +38,14 @@ from multifidelity import cost_in_band
 
 from orchestrator.api import calibrate
 from orchestrator.calibrate.from_workflow import measure_keys
+from orchestrator.calibrate.space import Space
 from orchestrator.calibrate.surrogate import Surface
 from orchestrator.io.enginelog import read_particle_steps
 from orchestrator.layout import CALIBRATION_DIR
 from orchestrator.sweep.launcher import run_sweep
 from orchestrator.sweep.ledger import Ledger
 from orchestrator.workflow.load import load_workflow
+from orchestrator.workflow.schema import Workflow
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -83,8 +86,7 @@ def run_case(method: str, seed: int, workers: int) -> dict:
 
 def rerun_faithful(answer: dict[str, float], out: Path, workers: int) -> dict[str, list[float]]:
     """The faithful decks at ``answer`` on RERUNS fresh engine seeds: measure -> values."""
-    base = load_workflow(WORKFLOW, SINGLE)
-    seeds = [f"experiments.{k}.seed={RERUN_SEED}" for k in range(len(base.experiments))]
+    seeds = [f"experiments.{k}.seed={RERUN_SEED}" for k in range(len(single().experiments))]
     workflow = load_workflow(WORKFLOW, SINGLE + seeds).with_values(answer)
     report = run_sweep(workflow, out=out, points=[{}], repeats=RERUNS, workers=workers)
     values: dict[str, list[float]] = {}
@@ -99,9 +101,28 @@ def rerun_faithful(answer: dict[str, float], out: Path, workers: int) -> dict[st
     return values
 
 
+@functools.cache
+def single() -> Workflow:
+    """The faithful rung alone, as the single-fidelity baseline runs it."""
+    return load_workflow(WORKFLOW, SINGLE)
+
+
+@functools.cache
+def cheap_marks() -> tuple[tuple[str, str, object], ...]:
+    """(experiment kind, geometry key, value) of each geometry override of the cheap rung:
+    a run with one of them is a cheap run."""
+    workflow = load_workflow(WORKFLOW)
+    marks = []
+    for path, value in workflow.calibration.fidelities[0].overrides.items():
+        head, index, group, key = ([*path.split("."), "", ""])[:4]
+        if head == "experiments" and group == "geometry":
+            marks.append((workflow.experiments[int(index)].kind, key, value))
+    return tuple(marks)
+
+
 def engine_work(out: Path) -> dict[str, float]:
-    """Particle-steps of every run in ``out``'s ledger, summed per rung (a cheap run is
-    told by its 300-sphere cylinder or its half-deep slab)."""
+    """Particle-steps of every run in ``out``'s ledger, summed per rung (``cheap_marks``
+    tell a cheap run)."""
     work: dict[str, float] = {}
     with Ledger.of(out, create=False) as ledger:
         rows = ledger.rows()
@@ -112,7 +133,10 @@ def engine_work(out: Path) -> dict[str, float]:
             continue
         spec = json.loads((run_dir / "spec.json").read_text())
         geometry = spec.get("geometry", {})
-        cheap = geometry.get("particles") == 300 or geometry.get("depth") == 0.02
+        cheap = any(
+            spec["experiment"] == kind and geometry.get(key) == value
+            for kind, key, value in cheap_marks()
+        )
         level = "cheap" if cheap else "faithful"
         work[level] = work.get(level, 0.0) + read_particle_steps(log)
     return work
@@ -137,16 +161,15 @@ def faithful_runs(cases: list[dict]) -> tuple[np.ndarray, dict[str, list[float]]
     """Every faithful run of every case and rerun: unit-box points and values by measure."""
     first = cases[0]["calibration"]
     names = list(first["targets"])
-    space = TRUTH_SPACE
     points, values = [], {n: [] for n in names}
     for case in cases:
         for obs in case["calibration"]["observations"]:
             if obs.get("failed") or obs.get("level", "faithful") != "faithful":
                 continue
-            points.append(to_unit(obs["parameters"], space))
+            points.append(to_unit(obs["parameters"]))
             for n in names:
                 values[n].append(float(obs["measures"][n]))
-        answer = to_unit(case["calibration"]["parameters"], space)
+        answer = to_unit(case["calibration"]["parameters"])
         reruns = {n: case["rerun"][rerun_key(n)] for n in names}
         for k in range(min(len(v) for v in reruns.values())):
             points.append(answer)
@@ -155,18 +178,16 @@ def faithful_runs(cases: list[dict]) -> tuple[np.ndarray, dict[str, list[float]]
     return np.array(points), values
 
 
-#: The calibration box (bench/multifidelity_engine.yaml's parameters).
-TRUTH_SPACE = {"sliding_friction": (0.2, 0.9), "rolling_friction": (0.05, 0.5)}
+def to_unit(params: dict[str, float]) -> np.ndarray:
+    """A point in the calibration box of bench/multifidelity_engine.yaml, as unit coordinates."""
+    return Space.of(single().parameters).to_unit([params])[0]
 
 
-def to_unit(params: dict[str, float], space=TRUTH_SPACE) -> np.ndarray:
-    return np.array([(params[n] - lo) / (hi - lo) for n, (lo, hi) in space.items()])
-
-
+@functools.cache
 def rerun_key(target: str) -> str:
     """The rerun's ``label.measure`` of a calibration target name (a measure only one
     experiment has is named without its label)."""
-    keys = measure_keys(load_workflow(WORKFLOW, SINGLE))
+    keys = measure_keys(single())
     return next(f"{label}.{measure}" for (label, measure), key in keys.items() if key == target)
 
 
@@ -320,11 +341,10 @@ def seed_check(cases: list[dict], workers: int) -> list[str]:
     deviation from the answer's 5-seed rerun, over the answers, in band half-widths
     (with its standard error). A seed whose effect is shared across nearby sets reads
     off zero; independent draws read zero within their error."""
-    base = load_workflow(WORKFLOW, SINGLE)
     targets = cases[0]["calibration"]["targets"]
     points = [c["calibration"]["parameters"] for c in cases]
     report = run_sweep(
-        base, out=OUT / "seed_check", points=points, repeats=CHECK_SEEDS, workers=workers
+        single(), out=OUT / "seed_check", points=points, repeats=CHECK_SEEDS, workers=workers
     )
     deviations: dict[tuple[int, str], list[float]] = {}
     for case, point in zip(cases, points, strict=True):
